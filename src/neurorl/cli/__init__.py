@@ -1,0 +1,1 @@
+"""The ``neurorl`` command line. Sub-command groups live in sibling modules (see ``main``)."""

@@ -1,0 +1,218 @@
+"""``neurorl``: list, run, plot and reproduce experiments.
+
+Other modules of :mod:`neurorl.cli` that define ``app`` (a :class:`typer.Typer`) and
+``COMMAND_NAME`` are added as sub-command groups (``neurorl offline ...``, ``neurorl pool ...``);
+they must import heavy dependencies (torch) inside their commands, not at module level.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from neurorl.experiments.registry import (
+    Experiment,
+    apply_overrides,
+    discover,
+    get_experiment,
+)
+from neurorl.runner.executors import make_executor
+from neurorl.runner.results import ResultsDir
+from neurorl.runner.run import RunError, resume_config, run_experiment
+
+app = typer.Typer(
+    help="neurorl: neuro-inspired reinforcement learning.",
+    no_args_is_help=True,
+    add_completion=False,
+)
+console = Console(stderr=True)
+
+_COMMON = {"seed", "out", "quick", "set", "variant", "workers", "scheduler", "resume", "no-figures"}
+
+
+def _fail(message: str) -> None:
+    console.print(f"[red]error:[/red] {message}")
+    raise typer.Exit(code=2)
+
+
+@app.command("list")
+def list_experiments() -> None:
+    """List the registered experiments with one-line descriptions."""
+    table = Table("experiment", "description", "presets")
+    for name, exp in sorted(discover().items()):
+        table.add_row(name, exp.description, ", ".join(sorted(exp.presets)) or "-")
+    Console().print(table)
+
+
+def _parse_extra(args: list[str], experiment: Experiment) -> dict[str, str]:
+    """Turn ``--agents 10 --cost time`` into config overrides via the experiment's aliases."""
+    overrides: dict[str, str] = {}
+    i = 0
+    valid = sorted(experiment.cli_aliases)
+    while i < len(args):
+        token = args[i]
+        if not token.startswith("--"):
+            _fail(f"unexpected argument {token!r}")
+        name, _, value = token[2:].partition("=")
+        if name not in experiment.cli_aliases:
+            _fail(
+                f"{experiment.name}: unknown option --{name}; options of this experiment: "
+                f"{['--' + v for v in valid]} plus the common ones "
+                f"{['--' + c for c in sorted(_COMMON)]}; any config key with --set key=value"
+            )
+        if not value:
+            if i + 1 >= len(args):
+                _fail(f"option --{name} needs a value")
+            value = args[i + 1]
+            i += 1
+        overrides[experiment.cli_aliases[name]] = value
+        i += 1
+    return overrides
+
+
+def build_config(
+    experiment: Experiment,
+    variant: str | None,
+    quick: bool,
+    aliases: dict[str, str],
+    sets: list[str],
+) -> Any:
+    """The config of a run: preset, then ``--quick``, then aliases, then ``--set`` pairs."""
+    config = experiment.default_config(variant)
+    if quick and experiment.quick is not None:
+        config = experiment.quick(config)
+    overrides = dict(aliases)
+    for item in sets:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"--set expects key=value, got {item!r}")
+        overrides[key.strip()] = value.strip()
+    return apply_overrides(config, overrides)
+
+
+@app.command("run", context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
+def run(
+    ctx: typer.Context,
+    name: Annotated[str, typer.Argument(help="experiment name (see `neurorl list`)")],
+    seed: Annotated[int, typer.Option(help="run seed")] = 0,
+    out: Annotated[Path | None, typer.Option(help="results directory")] = None,
+    quick: Annotated[bool, typer.Option(help="a small, fast version")] = False,
+    variant: Annotated[
+        str | None, typer.Option(help="preset: paper (default) or reference")
+    ] = None,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="config override key=value")
+    ] = None,
+    workers: Annotated[int, typer.Option(help="local worker processes")] = 1,
+    scheduler: Annotated[str | None, typer.Option(help="Dask scheduler address")] = None,
+    resume: Annotated[Path | None, typer.Option(help="resume the run in this directory")] = None,
+    no_figures: Annotated[bool, typer.Option("--no-figures", help="skip the figures")] = False,
+) -> None:
+    """Run an experiment; extra options (``--agents N``...) are the experiment's own."""
+    try:
+        if resume is not None:
+            experiment, config, seed = resume_config(resume)
+            if experiment.name != name:
+                _fail(f"{resume} holds a run of {experiment.name!r}, not {name!r}")
+            out = resume
+            saved_variant = ResultsDir(resume).config().get("variant")
+        else:
+            experiment = get_experiment(name)
+            config = build_config(
+                experiment, variant, quick, _parse_extra(ctx.args, experiment), set_ or []
+            )
+            saved_variant = variant
+            out = out or Path("results") / name
+        executor = make_executor(workers, scheduler)
+        results = run_experiment(
+            experiment,
+            config,
+            out,
+            seed=seed,
+            executor=executor,
+            resume=resume is not None,
+            variant=saved_variant,
+            make_figures=not no_figures,
+        )
+    except (KeyError, ValueError, RunError, FileNotFoundError) as exc:
+        _fail(str(exc.args[0]) if exc.args else str(exc))
+        return
+    typer.echo(f"results: {results.path}")
+    for fig in sorted(results.figures_dir.glob("*")):
+        typer.echo(f"figure: {fig}")
+
+
+@app.command("plot")
+def plot(directory: Annotated[Path, typer.Argument(help="a results directory")]) -> None:
+    """Redraw the figures of a results directory from its saved tables."""
+    try:
+        results = ResultsDir(directory)
+        experiment = get_experiment(results.config()["experiment"])
+        figures = experiment.plot(results)
+    except (KeyError, FileNotFoundError) as exc:
+        _fail(str(exc.args[0]) if exc.args else str(exc))
+        return
+    for fig in figures:
+        typer.echo(f"figure: {fig}")
+
+
+@app.command("reproduce")
+def reproduce(
+    target: Annotated[str, typer.Argument(help="what to reproduce, e.g. massi2022 or lectures")],
+    quick: Annotated[bool, typer.Option(help="small, fast versions of every experiment")] = False,
+    workers: Annotated[int, typer.Option(help="local worker processes")] = 1,
+    scheduler: Annotated[str | None, typer.Option(help="Dask scheduler address")] = None,
+    out: Annotated[Path | None, typer.Option(help="output directory")] = None,
+    seed: Annotated[int, typer.Option(help="run seed")] = 0,
+) -> None:
+    """Run every experiment of a reproduction and write ``report.md`` with the figures."""
+    from neurorl.analysis.report import reproduce_all, reproductions
+
+    available = reproductions()
+    if target not in available:
+        _fail(f"unknown reproduction {target!r}; valid: {sorted(available)}")
+    out = out or Path("results") / target
+    try:
+        report = reproduce_all(
+            target,
+            out,
+            quick=quick,
+            seed=seed,
+            executor_factory=lambda: make_executor(workers, scheduler),
+        )
+    except RunError as exc:
+        _fail(str(exc))
+        return
+    typer.echo(f"report: {report}")
+    typer.echo(f"figures: {out}/*/figures/")
+
+
+def _add_plugins() -> None:
+    package = importlib.import_module("neurorl.cli")
+    for info in pkgutil.iter_modules(package.__path__):
+        if info.name == "main":
+            continue
+        module = importlib.import_module(f"neurorl.cli.{info.name}")
+        sub = getattr(module, "app", None)
+        if isinstance(sub, typer.Typer):
+            app.add_typer(sub, name=getattr(module, "COMMAND_NAME", info.name))
+
+
+_add_plugins()
+
+
+def main() -> None:
+    """Entry point of the ``neurorl`` script."""
+    app(prog_name="neurorl")
+
+
+if __name__ == "__main__":
+    main()
+    sys.exit(0)

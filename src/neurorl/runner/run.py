@@ -1,0 +1,244 @@
+"""Running an experiment: units through an executor into a resumable results directory."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+from neurorl.experiments.registry import (
+    Experiment,
+    config_from_dict,
+    config_to_dict,
+    get_experiment,
+)
+from neurorl.runner.executors import (
+    Executor,
+    SerialExecutor,
+    UnitFailure,
+    UnitOutcome,
+    UnitTask,
+)
+from neurorl.runner.results import (
+    ResultsDir,
+    append_jsonl,
+    now_iso,
+    write_json,
+    write_parquet,
+)
+from neurorl.runner.units import Unit
+
+log = logging.getLogger("neurorl.run")
+
+
+class RunError(RuntimeError):
+    """A run could not start, or some of its units failed (the others were completed)."""
+
+
+def resume_config(out: Path) -> tuple[Experiment, Any, int]:
+    """Read back ``(experiment, config, seed)`` of an interrupted run to resume it."""
+    results = ResultsDir(out)
+    saved = results.config()
+    experiment = get_experiment(saved["experiment"])
+    return experiment, config_from_dict(experiment.config_type, saved["config"]), int(saved["seed"])
+
+
+def run_experiment(
+    experiment: Experiment,
+    config: Any,
+    out: Path,
+    seed: int = 0,
+    executor: Executor | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    variant: str | None = None,
+    make_figures: bool = True,
+) -> ResultsDir:
+    """Run every unit of ``config`` not yet finished in ``out``, then build tables and figures.
+
+    Args:
+        experiment: the registered experiment.
+        config: its frozen config.
+        out: the results directory.
+        seed: the run seed; each unit's stream derives from it and the unit's identity.
+        executor: where units run (default: serially, in this process).
+        resume: continue a run in ``out`` (its config and seed must match).
+        progress: show a progress bar.
+        variant: the preset name, recorded in ``config.json``.
+        make_figures: draw the experiment's figures at the end.
+
+    Raises:
+        RunError: ``out`` holds another run, or some units failed (see ``failures.jsonl``).
+    """
+    results = ResultsDir(out)
+    config_record = {
+        "experiment": experiment.name,
+        "seed": seed,
+        "variant": variant,
+        "config": config_to_dict(config),
+    }
+    _prepare(results, config_record, resume)
+    handler = _attach_log(results)
+    executor = executor or SerialExecutor()
+    try:
+        units = list(experiment.units(config))
+        _check_unique(units)
+        done = results.finished_units()
+        pending = [u for u in units if u.unit_id not in done]
+        log.info(
+            "%s: %d units, %d already finished, running %d on %s",
+            experiment.name,
+            len(units),
+            len(units) - len(pending),
+            len(pending),
+            executor.description,
+        )
+        results.write_manifest(
+            seed=seed,
+            experiment=experiment.name,
+            started=now_iso(),
+            executor=executor.description,
+            n_units=len(units),
+        )
+        tasks = [UnitTask(experiment.name, config_to_dict(config), u, seed) for u in pending]
+        failures = _drive(
+            results,
+            executor.run(tasks),
+            len(units),
+            len(units) - len(pending),
+            config_record,
+            progress,
+        )
+        if failures:
+            raise RunError(
+                f"{len(failures)} of {len(units)} units failed (see {results.failures_path}); "
+                f"the other units are saved; rerun with --resume {out} after fixing the cause. "
+                f"First failure: {failures[0].unit.unit_id}: {failures[0].error}"
+            )
+        tables = _finalise_tables(results, units)
+        figures = experiment.plot(results) if make_figures else []
+        results.write_manifest(
+            finished=now_iso(),
+            tables=tables,
+            figures=[str(p.relative_to(results.path)) for p in figures],
+        )
+        log.info("finished: tables %s, %d figures", tables, len(figures))
+        return results
+    finally:
+        executor.close()
+        logging.getLogger("neurorl").removeHandler(handler)
+        handler.close()
+
+
+def _prepare(results: ResultsDir, config_record: dict[str, Any], resume: bool) -> None:
+    if results.config_path.exists():
+        saved = results.config()
+        if not resume:
+            if results.finished_units():
+                raise RunError(
+                    f"{results.path} already holds a run; use --resume {results.path} "
+                    "to continue it, or choose another --out"
+                )
+        elif saved != config_record:
+            raise RunError(f"{results.path} holds a run with another config or seed; cannot resume")
+    elif resume:
+        raise RunError(f"nothing to resume in {results.path} (no config.json)")
+    results.path.mkdir(parents=True, exist_ok=True)
+    write_json(results.config_path, config_record)
+    if results.failures_path.exists():
+        results.failures_path.unlink()
+
+
+def _attach_log(results: ResultsDir) -> logging.Handler:
+    handler = logging.FileHandler(results.log_path, encoding="utf-8")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    root = logging.getLogger("neurorl")
+    root.setLevel(logging.INFO)
+    root.addHandler(handler)
+    return handler
+
+
+def _check_unique(units: Sequence[Unit]) -> None:
+    seen: set[str] = set()
+    for u in units:
+        if u.unit_id in seen:
+            raise RunError(f"two units share the id {u.unit_id}")
+        seen.add(u.unit_id)
+
+
+def _drive(
+    results: ResultsDir,
+    outcomes: Any,
+    total: int,
+    already: int,
+    config_record: dict[str, Any],
+    show: bool,
+) -> list[UnitFailure]:
+    failures: list[UnitFailure] = []
+    columns = (
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("units"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, disable=not show, transient=False) as bar:
+        task_id = bar.add_task(str(config_record["experiment"]), total=total, completed=already)
+        outcome: UnitOutcome
+        for outcome in outcomes:
+            if isinstance(outcome, UnitFailure):
+                failures.append(outcome)
+                seed = config_record["seed"]
+                log.error(
+                    "unit %s failed (run seed %s): %s", outcome.unit.unit_id, seed, outcome.error
+                )
+                append_jsonl(
+                    results.failures_path,
+                    {
+                        "unit": outcome.unit.unit_id,
+                        "key": outcome.unit.as_dict(),
+                        "run_seed": seed,
+                        "config": config_record["config"],
+                        "error": outcome.error,
+                        "traceback": outcome.traceback,
+                    },
+                )
+            else:
+                rows = {}
+                for name, table in outcome.tables.items():
+                    write_parquet(results.part_path(name, outcome.unit.unit_id), table)
+                    rows[name] = len(table)
+                # The ledger line comes last: a unit counts as done only once its parts exist.
+                append_jsonl(
+                    results.ledger_path,
+                    {
+                        "unit": outcome.unit.unit_id,
+                        "key": outcome.unit.as_dict(),
+                        "seconds": round(outcome.seconds, 4),
+                        "rows": rows,
+                        "time": time.time(),
+                    },
+                )
+            bar.advance(task_id)
+    return failures
+
+
+def _finalise_tables(results: ResultsDir, units: Sequence[Unit]) -> list[str]:
+    """Concatenate each table's parts in unit order (not completion order) and write it."""
+    parts_root = results.path / "parts"
+    names = sorted(p.name for p in parts_root.iterdir()) if parts_root.exists() else []
+    for name in names:
+        frames = [
+            pd.read_parquet(results.part_path(name, u.unit_id))
+            for u in units
+            if results.part_path(name, u.unit_id).exists()
+        ]
+        frames = [f for f in frames if len(f)]
+        table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+        write_parquet(results.table_path(name), table)
+    return names
