@@ -6,6 +6,7 @@ measured (the experiments' ``claims`` functions read saved tables only).
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from pathlib import Path
 
@@ -78,5 +79,5 @@ def _same_run(exp_dir: Path, exp: Experiment, config: object, seed: int) -> bool
     return bool(
         saved.get("experiment") == exp.name
         and saved.get("seed") == seed
-        and saved.get("config") == config_to_dict(config)
+        and saved.get("config") == json.loads(json.dumps(config_to_dict(config)))
     )

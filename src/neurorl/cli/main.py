@@ -187,7 +187,7 @@ def reproduce(
             seed=seed,
             executor_factory=lambda: make_executor(workers, scheduler),
         )
-    except RunError as exc:
+    except (RunError, FileExistsError) as exc:
         _fail(str(exc))
         return
     typer.echo(f"report: {report}")

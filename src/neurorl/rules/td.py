@@ -178,7 +178,9 @@ def expected_sarsa_td(
     """
     q_sa = _take(q_tm1, a_tm1)
     expectation = np.sum(np.asarray(probs_a_t) * np.asarray(q_t, dtype=np.float64), axis=-1)
-    delta: FloatArray = np.asarray(r_t, dtype=np.float64) + np.asarray(discount_t) * expectation - q_sa
+    delta: FloatArray = (
+        np.asarray(r_t, dtype=np.float64) + np.asarray(discount_t) * expectation - q_sa
+    )
     return delta
 
 

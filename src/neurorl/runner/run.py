@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import time
 from collections.abc import Sequence
@@ -144,7 +145,7 @@ def _prepare(results: ResultsDir, config_record: dict[str, Any], resume: bool) -
                     f"{results.path} already holds a run; use --resume {results.path} "
                     "to continue it, or choose another --out"
                 )
-        elif saved != config_record:
+        elif saved != json.loads(json.dumps(config_record)):  # tuples are saved as lists
             raise RunError(f"{results.path} holds a run with another config or seed; cannot resume")
     elif resume:
         raise RunError(f"nothing to resume in {results.path} (no config.json)")
