@@ -1,5 +1,6 @@
-r"""``conditioning``: classical conditioning with TD learning (lecture 000; Schultz, Dayan &
-Montague 1997; Sutton & Barto 2018, section 14.2).
+r"""``conditioning``: classical conditioning with TD learning.
+
+Sources: lecture 000; Schultz, Dayan & Montague (1997); Sutton & Barto (2018), section 14.2.
 
 Time is discretised within a trial. The conditioned stimulus (CS) at step ``t_cs`` is represented
 by a complete serial compound: one feature per step since CS onset, :math:`x_k(t) = 1` if
