@@ -14,8 +14,10 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
+# The main job: every reproduction in its quick form (see docs/scaling.md for the full scale).
 demo: setup
-	$(BIN)/neurorl reproduce massi2022 --quick --out results/demo
+	$(BIN)/neurorl reproduce lectures --quick --out results/demo/lectures
+	@echo "figures: results/demo/*/*/figures/  report: results/demo/*/report.md"
 
 lint: setup
 	$(BIN)/ruff check src tests benchmarks
@@ -25,6 +27,7 @@ typecheck: setup
 
 test: setup lint typecheck
 	$(BIN)/pytest -m "not slow" -n 2 -q
+	$(BIN)/pytest --doctest-modules src/neurorl -q -p no:cacheprovider
 
 test-slow: setup
 	$(BIN)/pytest -m slow -q

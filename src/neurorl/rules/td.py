@@ -173,7 +173,7 @@ def expected_sarsa_td(
     ``probs_a_t`` has the shape of ``q_t`` and sums to 1 on the last axis. With a greedy
     ``pi`` this equals Q-learning; with the sampling policy it is the expectation of SARSA.
 
-    >>> float(expected_sarsa_td([0.0, 0.5], 1, 0.0, 0.9, [1.0, 2.0], [0.5, 0.5]))
+    >>> round(float(expected_sarsa_td([0.0, 0.5], 1, 0.0, 0.9, [1.0, 2.0], [0.5, 0.5])), 12)
     0.85
     """
     q_sa = _take(q_tm1, a_tm1)
