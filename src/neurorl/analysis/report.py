@@ -40,7 +40,31 @@ def reproduce_all(
         f"Generated {now_iso()} with seed {seed}{' (--quick)' if quick else ''}.\n",
     ]
     summary: list[tuple[str, str, str]] = []
+    executor = executor_factory()  # one pool for all experiments: workers start once
+    try:
+        _run_all(target, out, quick, seed, executor, sections, summary)
+    finally:
+        executor.close()
+    table = ["\n## Summary\n", "| experiment | claim | verdict |", "|---|---|---|"]
+    table += [f"| {e} | {c} | {v} |" for e, c, v in summary]
+    report = out / "report.md"
+    atomic_write_text(report, "\n".join(sections + table) + "\n")
+    return report
+
+
+def _run_all(
+    target: str,
+    out: Path,
+    quick: bool,
+    seed: int,
+    executor: Executor,
+    sections: list[str],
+    summary: list[tuple[str, str, str]],
+) -> None:
     for exp in reproductions()[target]:
+        if quick and not exp.in_quick_reproduction:
+            sections.append(f"\n## {exp.name}\n\nSkipped with --quick (run without it).\n")
+            continue
         config = exp.default_config()
         if quick and exp.quick is not None:
             config = exp.quick(config)
@@ -48,9 +72,7 @@ def reproduce_all(
         resume = ResultsDir(exp_dir).config_path.exists() and _same_run(exp_dir, exp, config, seed)
         if not resume and exp_dir.exists() and ResultsDir(exp_dir).finished_units():
             raise FileExistsError(f"{exp_dir} holds another run; remove it or choose another --out")
-        results = run_experiment(
-            exp, config, exp_dir, seed=seed, executor=executor_factory(), resume=resume
-        )
+        results = run_experiment(exp, config, exp_dir, seed=seed, executor=executor, resume=resume)
         sections.append(f"\n## {exp.name}\n\n{exp.description}\n")
         claims = exp.claims(results) if exp.claims is not None else []
         for claim in claims:
@@ -65,11 +87,6 @@ def reproduce_all(
         for fig in sorted(results.figures_dir.glob("*.png")):
             if fig.name not in shown:
                 sections.append(f"\n![{fig.name}]({exp.name}/figures/{fig.name})\n")
-    table = ["\n## Summary\n", "| experiment | claim | verdict |", "|---|---|---|"]
-    table += [f"| {e} | {c} | {v} |" for e, c, v in summary]
-    report = out / "report.md"
-    atomic_write_text(report, "\n".join(sections + table) + "\n")
-    return report
 
 
 def _same_run(exp_dir: Path, exp: Experiment, config: object, seed: int) -> bool:

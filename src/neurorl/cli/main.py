@@ -131,16 +131,19 @@ def run(
             saved_variant = variant
             out = out or Path("results") / name
         executor = make_executor(workers, scheduler)
-        results = run_experiment(
-            experiment,
-            config,
-            out,
-            seed=seed,
-            executor=executor,
-            resume=resume is not None,
-            variant=saved_variant,
-            make_figures=not no_figures,
-        )
+        try:
+            results = run_experiment(
+                experiment,
+                config,
+                out,
+                seed=seed,
+                executor=executor,
+                resume=resume is not None,
+                variant=saved_variant,
+                make_figures=not no_figures,
+            )
+        finally:
+            executor.close()
     except (KeyError, ValueError, RunError, FileNotFoundError) as exc:
         _fail(str(exc.args[0]) if exc.args else str(exc))
         return

@@ -67,6 +67,8 @@ class Experiment:
     """Names of the ``neurorl reproduce`` jobs this experiment belongs to."""
     order: int = 100
     """Position within a reproduction (lower runs first)."""
+    in_quick_reproduction: bool = True
+    """Whether ``neurorl reproduce --quick`` runs it (the long parameter sweeps do not)."""
 
     def default_config(self, variant: str | None = None) -> Any:
         """The config of a preset (``None``: ``paper`` if defined, else the defaults)."""

@@ -67,7 +67,8 @@ def run_experiment(
         config: its frozen config.
         out: the results directory.
         seed: the run seed; each unit's stream derives from it and the unit's identity.
-        executor: where units run (default: serially, in this process).
+        executor: where units run (default: serially, in this process). The caller keeps
+            ownership of an executor it passes in (and closes it); one made here is closed here.
         resume: continue a run in ``out`` (its config and seed must match).
         progress: show a progress bar.
         variant: the preset name, recorded in ``config.json``.
@@ -85,6 +86,7 @@ def run_experiment(
     }
     _prepare(results, config_record, resume)
     handler = _attach_log(results)
+    owns_executor = executor is None
     executor = executor or SerialExecutor()
     try:
         units = list(experiment.units(config))
@@ -131,7 +133,8 @@ def run_experiment(
         log.info("finished: tables %s, %d figures", tables, len(figures))
         return results
     finally:
-        executor.close()
+        if owns_executor:
+            executor.close()
         logging.getLogger("neurorl").removeHandler(handler)
         handler.close()
 
