@@ -16,11 +16,27 @@ Model estimation (:mod:`neurorl.robot.model`, pure functions): ``transition_from
 Worlds (:mod:`neurorl.robot.worlds`), returning :class:`RobotMDP` (a ``TabularMDP`` with
 ``counts``, ``state_coords``, ``entropy``): ``circular_maze(world, goal=22, ...)``,
 ``realistic_world(goal=None, ...)``, ``circular_maze_transition``, ``circular_maze_counts``,
-``circular_maze_map``, ``realistic_world_map``.
+``circular_maze_map``, ``realistic_world_map``, and ``mdp_from_counts`` for one's own data.
+
+Decomposition (:mod:`neurorl.robot.decomposition`): ``decompose(points, radius)`` ->
+:class:`StateDecomposition`, ``voronoi_assign``, ``counts_from_states``,
+``counts_from_positions``. Simulated robot (:mod:`neurorl.robot.simulator`):
+:class:`DiffDriveConfig`, :class:`DiffDriveRobot`, ``explore``, ``simulate_robot_data``.
+Figures (:mod:`neurorl.robot.drawing`, imported on demand since it loads matplotlib):
+``draw_voronoi_map``, ``draw_state_path``.
 """
 
 from __future__ import annotations
 
+from neurorl.robot.decomposition import (
+    CIRCULAR_CREATION_DISTANCE,
+    REALISTIC_CREATION_DISTANCE,
+    StateDecomposition,
+    counts_from_positions,
+    counts_from_states,
+    decompose,
+    voronoi_assign,
+)
 from neurorl.robot.formats import (
     GoalChange,
     KeyStates,
@@ -50,6 +66,14 @@ from neurorl.robot.model import (
     tied_pairs,
     transition_from_counts,
 )
+from neurorl.robot.simulator import (
+    DiffDriveConfig,
+    DiffDriveRobot,
+    Exploration,
+    SimulatedRobotData,
+    explore,
+    simulate_robot_data,
+)
 from neurorl.robot.worlds import (
     CIRCULAR_GOALS,
     CIRCULAR_N_STATES,
@@ -61,22 +85,30 @@ from neurorl.robot.worlds import (
     circular_maze_counts,
     circular_maze_map,
     circular_maze_transition,
+    mdp_from_counts,
     realistic_world,
     realistic_world_map,
 )
 
 __all__ = [
+    "CIRCULAR_CREATION_DISTANCE",
     "CIRCULAR_GOALS",
     "CIRCULAR_N_STATES",
     "CIRCULAR_START",
     "CIRCULAR_SWITCH_TRIAL",
+    "REALISTIC_CREATION_DISTANCE",
     "REALISTIC_N_STATES",
+    "DiffDriveConfig",
+    "DiffDriveRobot",
+    "Exploration",
     "GoalChange",
     "KeyStates",
     "OccupancyMap",
     "PoseLog",
     "RobotDataError",
     "RobotMDP",
+    "SimulatedRobotData",
+    "StateDecomposition",
     "TieRule",
     "TransitionCounts",
     "allowed_actions_from_counts",
@@ -85,8 +117,12 @@ __all__ = [
     "circular_maze_counts",
     "circular_maze_map",
     "circular_maze_transition",
+    "counts_from_positions",
+    "counts_from_states",
     "crop_counts",
+    "decompose",
     "deterministic_transition",
+    "explore",
     "forbidden_pairs",
     "load_cell_radius",
     "load_goal_changes",
@@ -98,12 +134,15 @@ __all__ = [
     "load_transition_counts",
     "load_transition_table",
     "load_voronoi_centres",
+    "mdp_from_counts",
     "most_likely_successor",
     "outcome_entropy",
     "read_pgm",
     "realistic_world",
     "realistic_world_map",
+    "simulate_robot_data",
     "state_entropy",
     "tied_pairs",
     "transition_from_counts",
+    "voronoi_assign",
 ]

@@ -95,6 +95,70 @@ class RobotMDP(TabularMDP):
         return model.forbidden_pairs(self.allowed_actions)
 
 
+def mdp_from_counts(
+    counts: ArrayLike,
+    *,
+    world: World = "stochastic",
+    tie_rule: model.TieRule = "first",
+    goal: int | None = None,
+    start: int | ArrayLike = 0,
+    reward_value: float = 1.0,
+    state_coords: ArrayLike | None = None,
+    no_data: Literal["error", "stay"] = "error",
+    name: str = "robot-mdp",
+) -> RobotMDP:
+    """An MDP from anyone's ``(s, a, s')`` counts: the entry point for one's own robot data.
+
+    Args:
+        counts: ``(S, A, S)`` non-negative counts (e.g. from
+            :func:`neurorl.robot.decomposition.counts_from_positions`).
+        world: ``"stochastic"`` (normalised counts) or ``"deterministic"`` (arg-max).
+        tie_rule: arg-max tie rule of the deterministic world (default: the lowest id).
+        goal: a rewarded, terminal state, or ``None``.
+        start: start state or ``(S,)`` start distribution.
+        reward_value: reward for entering the goal.
+        state_coords: ``(S, 2)`` cell centres for figures.
+        no_data: a state without any counted action is an error (``"error"``) or gets a
+            self-loop under every action (``"stay"``); pairs without data are forbidden.
+        name: the environment's name.
+    """
+    if world not in ("deterministic", "stochastic"):
+        raise ValueError(f"world must be 'deterministic' or 'stochastic', got {world!r}")
+    c = np.asarray(counts, dtype=np.float64)
+    transition = model.transition_from_counts(c)
+    allowed = model.allowed_actions_from_counts(c)
+    empty = np.flatnonzero(~allowed.any(axis=1))
+    if empty.size and no_data == "error":
+        raise ValueError(
+            f"{name}: states {empty.tolist()} have no counted action; explore longer, drop "
+            "them, or pass no_data='stay'"
+        )
+    if world == "deterministic":
+        transition = model.deterministic_transition(transition, tie_rule=tie_rule)
+    for s in empty:
+        transition[s, :, s] = 1.0
+        allowed[s] = True
+    n_states = c.shape[0]
+    reward = np.zeros(n_states)
+    terminal: Sequence[int] = ()
+    if goal is not None:
+        _check_state(goal, n_states, "goal")
+        reward[goal] = reward_value
+        terminal = (goal,)
+    return RobotMDP(
+        transition,
+        counts=c,
+        state_coords=state_coords,
+        world=world,
+        goal=goal,
+        reward=reward,
+        start_distribution=start,
+        terminal_states=terminal,
+        allowed_actions=allowed,
+        name=name,
+    )
+
+
 def _folder(data_dir: Path | str | None, name: str) -> Path:
     return Path(data_dir) if data_dir is not None else data_path(name)
 
