@@ -161,3 +161,18 @@ def test_arena_maps_register_with_centres() -> None:
     assert coords is not None
     rows, cols = real.world_to_pixel(coords).T
     assert np.all(real.image[rows, cols] > 250)
+
+
+def test_gymnasium_contract_and_pickle() -> None:
+    import pickle
+
+    from gymnasium.utils.env_checker import check_env
+
+    for mdp in (circular_maze("stochastic"), realistic_world()):
+        check_env(mdp, skip_render_check=True)
+        clone = pickle.loads(pickle.dumps(mdp))
+        np.testing.assert_array_equal(clone.transition, mdp.transition)
+        assert clone.state_coords is not None
+        a, _ = mdp.reset(seed=5)
+        b, _ = clone.reset(seed=5)
+        assert a == b
