@@ -2,7 +2,8 @@
 
 Stable public API (other packages import from here):
 
-Loaders (:mod:`neurorl.robot.formats`, :mod:`neurorl.robot.maps`), each raising
+Loaders (:mod:`neurorl.robot.formats`, :mod:`neurorl.robot.real_arena`,
+:mod:`neurorl.robot.maps`), each raising
 :class:`RobotDataError` (``file:line: problem``) on malformed input:
 ``load_transition_counts``, ``load_transition_table``, ``load_state_coords``,
 ``load_realistic_world``, ``load_key_states``, ``load_goal_changes``, ``load_voronoi_centres``,
@@ -38,16 +39,8 @@ from neurorl.robot.decomposition import (
     voronoi_assign,
 )
 from neurorl.robot.formats import (
-    GoalChange,
-    KeyStates,
-    PoseLog,
     RobotDataError,
     TransitionCounts,
-    load_cell_radius,
-    load_goal_changes,
-    load_key_states,
-    load_pose_log,
-    load_realistic_world,
     load_state_coords,
     load_transition_counts,
     load_transition_table,
@@ -65,6 +58,16 @@ from neurorl.robot.model import (
     state_entropy,
     tied_pairs,
     transition_from_counts,
+)
+from neurorl.robot.real_arena import (
+    GoalChange,
+    KeyStates,
+    PoseLog,
+    load_cell_radius,
+    load_goal_changes,
+    load_key_states,
+    load_pose_log,
+    load_realistic_world,
 )
 from neurorl.robot.simulator import (
     DiffDriveConfig,

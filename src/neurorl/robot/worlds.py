@@ -35,14 +35,13 @@ from neurorl.envs import TabularMDP
 from neurorl.robot import model
 from neurorl.robot.formats import (
     FloatArray,
-    load_key_states,
-    load_realistic_world,
     load_state_coords,
     load_transition_counts,
     load_transition_table,
     load_voronoi_centres,
 )
 from neurorl.robot.maps import OccupancyMap, circular_arena_map, load_ros_map
+from neurorl.robot.real_arena import load_key_states, load_realistic_world
 
 World = Literal["deterministic", "stochastic"]
 
