@@ -60,3 +60,21 @@ def test_draw_voronoi_map_colours_cells(tmp_path: Path) -> None:
     plt.close(fig)
     with pytest.raises(ValueError, match="values has shape"):
         draw_voronoi_map(ax, mdp.state_coords, np.zeros(3))
+
+
+def test_circular_arena_registration_formula(tmp_path: Path) -> None:
+    from neurorl.robot import circular_arena_map
+
+    raw = np.full((4, 6), 205, dtype=np.uint8)
+    raw[1, 2] = 0  # wall pixels: rows 1, 3; columns 2, 4 -> mean (2, 3)
+    raw[3, 4] = 0
+    pgm = tmp_path / "arena.pgm"
+    pgm.write_bytes(b"P5\n6 4\n255\n" + raw.tobytes())
+    arena = circular_arena_map(pgm, scale=0.5, offset=(1.0, -1.0))
+    # the reference places raw pixel (i, j) at x = (i - 2) * 0.5 + 1, y = (j - 3) * 0.5 - 1
+    for i, j in ((1, 2), (3, 4)):
+        x, y = (i - 2) * 0.5 + 1.0, (j - 3) * 0.5 - 1.0
+        row, col = arena.world_to_pixel(np.array([[x, y]]))[0]
+        assert arena.image[row, col] == 0
+    assert arena.image.shape == (6, 4)
+    assert np.count_nonzero(arena.image == 0) == 2

@@ -85,7 +85,11 @@ class RobotMDP(TabularMDP):
 
     @property
     def entropy(self) -> FloatArray:
-        """Eq. 5 per state (bits), over the allowed actions."""
+        """Eq. 5 per state (bits), over the allowed actions.
+
+        Computed on :attr:`transition`; for the data-only map of the real arena (Fig. 10B) use
+        ``realistic_world(teleport=False)``, whose goal row is the data's, not the teleport.
+        """
         return model.state_entropy(self.transition, self.allowed_actions)
 
     @property
