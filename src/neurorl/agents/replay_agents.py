@@ -302,6 +302,15 @@ class _ReplayAgentBase:
     def _make_stop(self) -> StopCriterion:
         raise NotImplementedError
 
+    def _check(self, state: int, action: int, next_state: int) -> tuple[int, int, int]:
+        s, a, s2 = int(state), int(action), int(next_state)
+        if not (0 <= s < self.n_states and 0 <= s2 < self.n_states and 0 <= a < self.n_actions):
+            raise ValueError(
+                f"{type(self).__name__}.observe: transition ({state}, {action}, {next_state}) lies "
+                f"outside {self.n_states} states x {self.n_actions} actions"
+            )
+        return s, a, s2
+
     def observe(
         self, state: int, action: int, reward: float, next_state: int, terminal: bool = False
     ) -> float:
@@ -408,10 +417,9 @@ class QReplayAgent(_ReplayAgentBase):
         self, state: int, action: int, reward: float, next_state: int, terminal: bool = False
     ) -> float:
         """Eq. 1 online, then store the transition (and update the Dyna model)."""
-        transition = Transition(
-            int(state), int(action), float(reward), int(next_state), bool(terminal)
-        )
-        s, a, r, s2, done = transition
+        s, a, s2 = self._check(state, action, next_state)
+        transition = Transition(s, a, float(reward), s2, bool(terminal))
+        r, done = transition.reward, transition.done
         cfg, values = self.config, self.values
         old = values.rows[s][a]
         target = r if done else r + cfg.gamma * values.v[s2]
@@ -486,7 +494,7 @@ class ModelBasedAgent(_ReplayAgentBase):
         self, state: int, action: int, reward: float, next_state: int, terminal: bool = False
     ) -> float:
         """Update the model, maybe back up (s, a) online, and inform the planner."""
-        s, a, s2 = int(state), int(action), int(next_state)
+        s, a, s2 = self._check(state, action, next_state)
         self.model.observe(s, a, float(reward), s2, bool(terminal))
         values = self.values
         if terminal and not values.zero_value[s2]:

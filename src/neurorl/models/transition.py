@@ -109,6 +109,9 @@ class TransitionModel:
         self._successors: list[list[list[tuple[int, float]]]] = [
             [[] for _ in range(n_actions)] for _ in range(n_states)
         ]
+        self._outcome_counts: list[list[dict[int, int]]] = [
+            [{} for _ in range(n_actions)] for _ in range(n_states)
+        ]
         self._predecessors: list[dict[tuple[int, int], None]] = [{} for _ in range(n_states)]
 
     # -- learning ------------------------------------------------------------------------------
@@ -117,38 +120,56 @@ class TransitionModel:
         s = check_index(state, self.n_states, "state", "TransitionModel.observe")
         a = check_index(action, self.n_actions, "action", "TransitionModel.observe")
         s2 = check_index(next_state, self.n_states, "next_state", "TransitionModel.observe")
+        first_visit = self.visits[s, a] == 0
         self._add(s, a, s2)
+        forgotten = -1
         if self.window is not None:
             window = self._outcomes[s][a]
             window.append(s2)
             if len(window) > self.window:
-                self._remove(s, a, window.popleft())
-        self._refresh_row(s, a, s2)
+                forgotten = window.popleft()
+                self._remove(s, a, forgotten)
+        self._refresh_row(s, a, s2, first_visit, forgotten)
 
     def _add(self, s: int, a: int, s2: int) -> None:
-        if self.counts[s, a, s2] == 0:
+        counts = self._outcome_counts[s][a]
+        if s2 not in counts:
+            counts[s2] = 0
             self._predecessors[s2][(s, a)] = None
+        counts[s2] += 1
         self.counts[s, a, s2] += 1
         self.visits[s, a] += 1
 
     def _remove(self, s: int, a: int, s2: int) -> None:
+        counts = self._outcome_counts[s][a]
+        counts[s2] -= 1
         self.counts[s, a, s2] -= 1
         self.visits[s, a] -= 1
-        if self.counts[s, a, s2] == 0:
+        if counts[s2] == 0:
+            del counts[s2]
             del self._predecessors[s2][(s, a)]
 
-    def _refresh_row(self, s: int, a: int, s2: int) -> None:
+    def _refresh_row(self, s: int, a: int, s2: int, first_visit: bool, forgotten: int) -> None:
+        # Only the observed outcomes' entries change (plus a forgotten one, and the prior that
+        # the first visit erases), so the row is updated entry by entry, not with row-wide numpy.
         row = self.probabilities[s, a]
-        n = int(self.visits[s, a])
+        counts = self._outcome_counts[s][a]
+        if first_visit and self.prior_value != 0.0:
+            row[:] = 0.0
         if self.estimate == "running":
-            if n == 1:
-                row[:] = 0.0  # the first visit erases the prior
-            row *= 1.0 - 1.0 / n
+            n = int(self.visits[s, a])
+            for j in counts:
+                row[j] = row[j] * (1.0 - 1.0 / n)
             row[s2] += 1.0 / n
-        else:
-            row[:] = self.counts[s, a] / n
-        nonzero = np.flatnonzero(self.counts[s, a])
-        self._successors[s][a] = [(int(j), float(row[j])) for j in nonzero]
+            self._successors[s][a] = [(j, float(row[j])) for j in sorted(counts)]
+            return
+        if forgotten >= 0 and forgotten not in counts:
+            row[forgotten] = 0.0
+        visits = float(self.visits[s, a])
+        successors = [(j, counts[j] / visits) for j in sorted(counts)]
+        for j, p in successors:
+            row[j] = p
+        self._successors[s][a] = successors
 
     # -- queries -------------------------------------------------------------------------------
     def successors(self, state: int, action: int) -> list[tuple[int, float]]:

@@ -83,7 +83,15 @@ class ValueTable:
     [3.0, 0.0]
     """
 
-    __slots__ = ("allowed_index", "n_actions", "n_states", "rows", "v", "zero_value")
+    __slots__ = (
+        "allowed_index",
+        "allowed_rows",
+        "n_actions",
+        "n_states",
+        "rows",
+        "v",
+        "zero_value",
+    )
 
     def __init__(
         self,
@@ -103,6 +111,7 @@ class ValueTable:
                 f"ValueTable: state {int(np.flatnonzero(~mask.any(axis=1))[0])} has no allowed action"
             )
         self.allowed_index: list[list[int]] = [np.flatnonzero(row).tolist() for row in mask]
+        self.allowed_rows: list[list[bool]] = mask.tolist()
         self.zero_value: list[bool] = (
             [False] * self.n_states
             if zero_value is None
@@ -114,19 +123,25 @@ class ValueTable:
     def _max(self, state: int) -> float:
         if self.zero_value[state]:
             return 0.0
-        row = self.rows[state]
-        return max([row[a] for a in self.allowed_index[state]])
+        row, allowed = self.rows[state], self.allowed_index[state]
+        if len(allowed) == 1:
+            return row[allowed[0]]
+        return max([row[a] for a in allowed])
 
     def set(self, state: int, action: int, value: float) -> float:
-        """Set Q(state, action) = value, keep V current, return the old value."""
+        """Set Q(state, action) = value, keep V current, return the old value.
+
+        A disallowed action's value is stored but never enters V (a model learned with more
+        moves than the task allows, as after E1's pre-training, can back such pairs up).
+        """
         row = self.rows[state]
         old = row[action]
         row[action] = value
-        if not self.zero_value[state]:
+        if self.allowed_rows[state][action] and not self.zero_value[state]:
             best = self.v[state]
-            if value > best:
+            if value >= best:
                 self.v[state] = value
-            elif old == best and value < old:
+            elif old == best:
                 self.v[state] = self._max(state)
         return old
 

@@ -78,12 +78,13 @@ class SumDeltaBelow:
     def _reset(self) -> None:
         self._sum = 0.0
         self._count = 0
-        self._start: dict[tuple[int, int], float] = {}
-        self._end: dict[tuple[int, int], float] = {}
+        self._start: dict[int, float] = {}
 
     def begin(self, values: ValueTable) -> bool:
         """Start a new phase (never stops before the first backup)."""
         self._reset()
+        self._rows = values.rows
+        self._n_actions = values.n_actions
         return False
 
     def after_backup(self, state: int, action: int, old: float, new: float) -> bool:
@@ -93,9 +94,9 @@ class SumDeltaBelow:
         elif self.measure == "signed":
             self._sum += new - old
         else:
-            key = (state, action)
-            self._start.setdefault(key, old)
-            self._end[key] = new
+            key = state * self._n_actions + action
+            if key not in self._start:
+                self._start[key] = old
         self._count += 1
         if self._block and self._count == self._block:
             return self._close_window()
@@ -110,7 +111,12 @@ class SumDeltaBelow:
     def variation(self) -> float:
         """The variation accumulated in the current (open) window."""
         if self.measure == "table":
-            return sum(abs(self._end[key] - start) for key, start in self._start.items())
+            rows, n_actions = self._rows, self._n_actions
+            total: float = sum(
+                abs(rows[key // n_actions][key % n_actions] - start)
+                for key, start in self._start.items()
+            )
+            return total
         return self._sum
 
     def _close_window(self) -> bool:

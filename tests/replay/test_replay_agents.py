@@ -1,0 +1,225 @@
+"""Replay agents: protocol, decisions, triggers, cost metrics, determinism, configuration."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from neurorl.agents import Agent, Planner
+from neurorl.agents.replay_agents import (
+    DynaQAgent,
+    DynaQConfig,
+    ModelBasedAgent,
+    ModelBasedConfig,
+    QReplayAgent,
+    QReplayConfig,
+)
+from neurorl.envs import corridor, open_maze_3x3
+from neurorl.replay import StopConfig, Trigger
+from neurorl.rules import sample_categorical, softmax_probabilities
+from neurorl.runner.loop import run_episode
+
+VI_CONFIG = ModelBasedConfig(
+    planner="value_iteration",
+    online_backup=False,
+    stop=StopConfig("bellman_residual", 0.01),
+    trigger=Trigger("every_step"),
+    budget=200,
+)
+
+
+def make(kind, env, seed=0, **overrides):
+    rng = np.random.default_rng(seed)
+    n_states, n_actions, allowed = env.n_states, env.n_actions, env.allowed_actions
+    if kind in ("none", "backward", "shuffled", "uniform", "prioritized"):
+        stop = (
+            StopConfig("sum_delta", 0.001, max_passes=50)
+            if kind == "uniform"
+            else QReplayConfig().stop
+        )
+        config = QReplayConfig(replay=kind, stop=stop, **overrides)
+        return QReplayAgent(n_states, n_actions, config, rng, allowed)
+    if kind == "sweeping":
+        return ModelBasedAgent(n_states, n_actions, ModelBasedConfig(**overrides), rng, allowed)
+    if kind == "value_iteration":
+        return ModelBasedAgent(
+            n_states, n_actions, dataclasses.replace(VI_CONFIG, **overrides), rng, allowed
+        )
+    return DynaQAgent(n_states, n_actions, DynaQConfig(**overrides), rng, allowed)
+
+
+KINDS = [
+    "none",
+    "backward",
+    "shuffled",
+    "uniform",
+    "prioritized",
+    "sweeping",
+    "value_iteration",
+    "dyna",
+]
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_agents_implement_the_protocols(kind):
+    agent = make(kind, open_maze_3x3())
+    assert isinstance(agent, Agent) and isinstance(agent, Planner)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_same_seed_same_run_different_seed_different_run(kind):
+    def run(seed):
+        env, agent = open_maze_3x3(), make(kind, open_maze_3x3(), seed=seed)
+        lengths = [run_episode(env, agent, 200, seed=seed + e).length for e in range(8)]
+        return agent.q, lengths
+
+    q1, lengths1 = run(1)
+    q2, lengths2 = run(1)
+    q3, lengths3 = run(2)
+    np.testing.assert_array_equal(q1, q2)
+    assert lengths1 == lengths2
+    assert lengths1 != lengths3 or not np.array_equal(q1, q3)
+
+
+def test_fast_softmax_draws_equal_the_batched_rule():
+    env = open_maze_3x3()
+    agent = make("none", env, seed=7, beta=2.0)
+    rng_values = np.random.default_rng(0)
+    for s in range(env.n_states):
+        for a in range(env.n_actions):
+            agent.values.set(s, a, float(rng_values.normal()))
+    reference_rng = np.random.default_rng(7)
+    for t in range(3000):
+        s = t % env.n_states
+        probs = softmax_probabilities(agent.q[s], 2.0, env.allowed_actions[s])
+        expected = int(sample_categorical(probs, reference_rng))
+        assert agent.act(s) == expected
+    np.testing.assert_allclose(
+        agent.policy(0), softmax_probabilities(agent.q[0], 2.0, env.allowed_actions[0])
+    )
+
+
+def test_backward_replay_agent_propagates_value_after_one_rewarded_episode():
+    env = corridor(6)
+    start = int(np.argmax(env.start_distribution))
+    no_replay, backward = make("none", env), make("backward", env)
+    for agent in (no_replay, backward):
+        stats = run_episode(env, agent, 500, seed=0)
+        assert stats.terminated
+    assert no_replay.q[start].max() == 0.0
+    assert backward.q[start].max() > 0.0
+    assert backward.metrics()["replay/phases"] == 1.0
+
+
+def test_sweeping_agent_propagates_value_after_one_rewarded_episode():
+    env = corridor(6)
+    start = int(np.argmax(env.start_distribution))
+    agent = make("sweeping", env)
+    run_episode(env, agent, 500, seed=0)
+    assert agent.q[start].max() > 0.0
+    assert agent.metrics()["replay/backups"] > 0
+
+
+@pytest.mark.parametrize(
+    "trigger, expected_phases",
+    [
+        (Trigger("end_of_trial"), lambda stats, states: 1),
+        (Trigger("every_step"), lambda stats, states: stats.length),
+        (Trigger("on_arrival", states=(4,)), lambda stats, states: states[1:].count(4)),
+        (Trigger("never"), lambda stats, states: 0),
+    ],
+)
+def test_triggers_start_the_expected_number_of_phases(trigger, expected_phases):
+    env = open_maze_3x3()
+    agent = make("backward", env, trigger=trigger)
+    stats = run_episode(env, agent, 300, seed=3)
+    assert agent.metrics()["replay/phases"] == expected_phases(stats, list(stats.states))
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_metrics_are_the_sums_of_the_phase_costs(kind):
+    env = open_maze_3x3()
+    agent = make(kind, env)
+    for episode in range(3):
+        stats = run_episode(env, agent, 200, seed=episode)
+    metrics, phases = agent.metrics(), agent.phase_costs
+    assert metrics["replay/backups"] == sum(c.backups for c in phases)
+    assert metrics["replay/phases"] == len(phases)
+    assert metrics["replay/seconds"] == pytest.approx(sum(c.seconds for c in phases))
+    assert metrics["train/steps"] == stats.length
+
+
+def test_dyna_q_runs_n_planning_steps_per_real_step():
+    env = open_maze_3x3()
+    agent = make("dyna", env, planning_steps=5)
+    stats = run_episode(env, agent, 200, seed=0)
+    assert agent.metrics()["replay/phases"] == stats.length
+    assert all(c.backups == 5 and c.stopped_by == "budget" for c in agent.phase_costs)
+
+
+def test_plan_uses_the_smaller_of_the_call_and_config_budgets():
+    env = open_maze_3x3()
+    agent = make("value_iteration", env, trigger=Trigger("never"), budget=7)
+    for s, a, s2 in [(0, 1, 1), (1, 1, 2), (2, 2, 5), (5, 2, 8)]:
+        agent.observe(s, a, float(s2 == 8), s2, terminal=s2 == 8)
+    assert agent.plan(budget=3)["plan/backups"] == 3.0
+    assert agent.plan()["plan/backups"] <= 7.0
+
+
+def test_absorbing_goal_and_goal_reset_for_the_e3_expert():
+    env = open_maze_3x3()
+    agent = make(
+        "value_iteration", env, reward_model="goal", absorbing_goals=True, initial_value=1.0
+    )
+    agent.observe(5, 2, 1.0, 8)
+    assert agent.model.absorbing[8] and agent.values.v[8] == 0.0
+    agent.values.fill_state(8, 0.0)
+    assert agent.q[8].tolist() == [0.0] * env.n_actions
+    agent.plan()
+    assert agent.model.known_pairs() == [(5, 2)]
+
+
+@pytest.mark.parametrize(
+    "make_config, message",
+    [
+        (lambda: QReplayConfig(buffer_size=-1), "buffer_size must be >= 1"),
+        (lambda: QReplayConfig(buffer_size=0), "buffer_size must be >= 1"),
+        (lambda: QReplayConfig(alpha=0.0), "alpha must lie"),
+        (lambda: QReplayConfig(replay="forward"), "unknown strategy"),
+        (lambda: QReplayConfig(budget=-5), "budget must be >= 0"),
+        (lambda: QReplayConfig(replay="uniform", stop=StopConfig("exhausted")), "needs a budget"),
+        (lambda: QReplayConfig(model_window=0), "model_window must be >= 1"),
+        (lambda: QReplayConfig(stop=StopConfig(epsilon=0.0)), "epsilon must be"),
+        (lambda: ModelBasedConfig(queue_capacity=0), "queue_capacity must be >= 1"),
+        (lambda: ModelBasedConfig(model_window=0), "model_window must be >= 1"),
+        (lambda: ModelBasedConfig(epsilon=-1.0), "epsilon must be > 0"),
+        (
+            lambda: ModelBasedConfig(planner="value_iteration", stop=StopConfig("exhausted")),
+            "needs a budget",
+        ),
+        (lambda: ModelBasedConfig(predecessor_threshold="often"), "predecessor_threshold"),
+        (lambda: DynaQConfig(planning_steps=-1), "planning_steps must be >= 0"),
+        (lambda: Trigger("on_arrival"), "needs at least one state"),
+    ],
+)
+def test_bad_configuration_raises_a_clear_error(make_config, message):
+    with pytest.raises(ValueError, match=message):
+        make_config()
+
+
+def test_agent_rejects_a_transition_outside_the_state_space():
+    env = open_maze_3x3()
+    for kind in ("none", "backward", "sweeping", "dyna"):
+        agent = make(kind, env)
+        for bad in [(0, 0, env.n_states + 3), (0, 0, -1), (-1, 0, 0), (0, env.n_actions, 0)]:
+            with pytest.raises(ValueError, match="outside"):
+                agent.observe(bad[0], bad[1], 0.0, bad[2])
+        assert np.all(agent.q == 0.0)
+
+
+def test_configs_are_frozen_and_serialisable():
+    config = ModelBasedConfig()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        config.gamma = 0.5  # type: ignore[misc]
+    as_dict = dataclasses.asdict(config)
+    assert as_dict["stop"]["kind"] == "exhausted" and as_dict["trigger"]["kind"] == "end_of_trial"
