@@ -130,3 +130,30 @@ def test_transition_outside_the_state_space_raises(transition, message):
     with pytest.raises(ValueError, match=message):
         model.observe(*transition)
     assert model.visits.sum() == 0
+
+
+def test_reference_window_shifts_only_known_successors():
+    model = TransitionModel(3, 1, window=3, window_mode="reference")
+    expected = [
+        (1, [0.0, 1.0, 0.0]),  # {1: [1]}
+        (1, [0.0, 1.0, 0.0]),  # {1: [1, 1]}
+        (2, [0.0, 2 / 3, 1 / 3]),  # new successor: fresh [1], nothing shifts
+        (1, [0.0, 3 / 4, 1 / 4]),  # {1: [1, 1, 1], 2: [1, 0]}
+        (1, [0.0, 3 / 4, 1 / 4]),  # {1: [1, 1, 1], 2: [1, 0, 0]}
+        (1, [0.0, 1.0, 0.0]),  # {1: [1, 1, 1], 2: [0, 0, 0]}
+    ]
+    for s2, probabilities in expected:
+        model.observe(0, 0, s2)
+        np.testing.assert_allclose(model.probabilities[0, 0], probabilities)
+    assert model.predecessors(2) == [] and model.predecessors(1) == [(0, 0)]
+    # The paper's exact window after the same outcomes (last 3: 1, 1, 1) agrees only at the end;
+    # after 4 outcomes it gives (2, 1, 1) -> [0, 2/3, 1/3] where the reference gives 3/4.
+    exact = TransitionModel(3, 1, window=3)
+    for s2 in (1, 1, 2, 1):
+        exact.observe(0, 0, s2)
+    np.testing.assert_allclose(exact.probabilities[0, 0], [0.0, 2 / 3, 1 / 3])
+
+
+def test_reference_window_needs_a_size():
+    with pytest.raises(ValueError, match="needs a window size"):
+        TransitionModel(3, 1, window_mode="reference")

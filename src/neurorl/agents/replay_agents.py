@@ -33,7 +33,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from neurorl.models import Estimate, Prior, RewardKind, WorldModel
+from neurorl.models import Estimate, Prior, RewardKind, WindowMode, WorldModel
 from neurorl.replay import (
     BackwardReplay,
     DynaPlanning,
@@ -148,6 +148,8 @@ class ModelBasedConfig:
     """Apply one Eq. 4 backup of (s, a) after each real step (E1/E2: yes; E3: no)."""
     model_window: int | None = None
     """Outcomes kept per pair (E3 T_tw: 30); ``None`` keeps all."""
+    model_window_mode: WindowMode = "exact"
+    """``exact`` per-pair window (paper) or ``reference`` (the E3 reference's windows, X30)."""
     model_estimate: Estimate = "counts"
     """``counts`` (Eq. 3) or ``running`` (the E1/E2 running frequency)."""
     model_prior: Prior = "zero"
@@ -204,6 +206,8 @@ class ModelBasedConfig:
             raise ValueError(
                 f"ModelBasedConfig.model_window must be >= 1 or None, got {self.model_window}"
             )
+        if self.model_window_mode == "reference" and self.model_window is None:
+            raise ValueError("ModelBasedConfig: model_window_mode='reference' needs model_window")
         if isinstance(self.predecessor_threshold, str) and self.predecessor_threshold not in (
             "seen",
             "1/n_states",
@@ -465,6 +469,7 @@ class ModelBasedAgent(_ReplayAgentBase):
             config.model_estimate,
             config.model_prior,
             config.reward_model,
+            config.model_window_mode,
         )
         self.strategy: ReplayStrategy | None
         if config.planner == "prioritized_sweeping":

@@ -20,7 +20,7 @@ from neurorl.models.reward import (
     RewardModel,
     make_reward_model,
 )
-from neurorl.models.transition import Estimate, Prior, TransitionModel
+from neurorl.models.transition import Estimate, Prior, TransitionModel, WindowMode
 from neurorl.models.world import WorldModel
 
 __all__ = [
@@ -33,6 +33,7 @@ __all__ = [
     "RewardKind",
     "RewardModel",
     "TransitionModel",
+    "WindowMode",
     "WorldModel",
     "make_reward_model",
 ]

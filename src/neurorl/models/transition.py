@@ -14,7 +14,11 @@ where :math:`V_N(s,a)` counts the visits of ``(s, a)`` and :math:`V_N(s,a,s')` t
 
 Unvisited pairs keep the prior: ``"zero"`` (E2) or ``"uniform"`` ``1/|S|`` (E1); the first visit
 erases it. With ``window=K`` only the last ``K`` outcomes of each ``(s, a)`` count (E3's
-:math:`T_{tw} = 30`, exact per-pair window, the paper's reading, X30 of the spec).
+:math:`T_{tw} = 30`): ``window_mode="exact"`` is the paper's reading (X30 of the spec);
+``"reference"`` reproduces the E3 reference, which keeps one ``K``-slot binary window per
+``(s, a, s')``: observing a known successor shifts every known successor's window (1 for the
+observed one, 0 for the others), while a successor seen for the first time gets a fresh window
+``[1]`` and shifts nothing; :math:`\hat T(s,a,s')` = ones in its window / ones in all windows.
 
 The model keeps two synchronised forms: dense numpy arrays (``counts``, ``visits``,
 ``probabilities``) for vectorised planners, and per-pair sparse successor lists
@@ -35,6 +39,7 @@ IntArray = NDArray[np.int64]
 
 Estimate = Literal["counts", "running"]
 Prior = Literal["zero", "uniform"]
+WindowMode = Literal["exact", "reference"]
 
 
 def check_index(value: int, size: int, what: str, where: str) -> int:
@@ -54,6 +59,7 @@ class TransitionModel:
         window: keep only the last ``window`` outcomes per ``(s, a)``; ``None`` keeps all.
         estimate: ``"counts"`` (counts / visits) or ``"running"`` (running frequency).
         prior: value of unvisited rows, ``"zero"`` or ``"uniform"`` (``1/S``).
+        window_mode: ``"exact"`` (last ``window`` outcomes) or ``"reference"`` (E3 reference).
 
     Attributes:
         counts: ``(S, A, S)`` outcome counts (within the window, if any).
@@ -75,7 +81,14 @@ class TransitionModel:
         window: int | None = None,
         estimate: Estimate = "counts",
         prior: Prior = "zero",
+        window_mode: WindowMode = "exact",
     ) -> None:
+        if window_mode not in ("exact", "reference"):
+            raise ValueError(
+                f"TransitionModel: window_mode must be exact or reference, got {window_mode!r}"
+            )
+        if window_mode == "reference" and window is None:
+            raise ValueError("TransitionModel: window_mode='reference' needs a window size")
         if n_states < 1 or n_actions < 1:
             raise ValueError(
                 f"TransitionModel: need n_states, n_actions >= 1, got {n_states}, {n_actions}"
@@ -95,6 +108,7 @@ class TransitionModel:
         self.n_states = n_states
         self.n_actions = n_actions
         self.window = window
+        self.window_mode = window_mode
         self.estimate = estimate
         self.prior = prior
         self.prior_value = 0.0 if prior == "zero" else 1.0 / n_states
@@ -113,6 +127,9 @@ class TransitionModel:
             [{} for _ in range(n_actions)] for _ in range(n_states)
         ]
         self._predecessors: list[dict[tuple[int, int], None]] = [{} for _ in range(n_states)]
+        self._binary: list[list[dict[int, deque[int]]]] = [
+            [{} for _ in range(n_actions)] for _ in range(n_states)
+        ]
 
     # -- learning ------------------------------------------------------------------------------
     def observe(self, state: int, action: int, next_state: int) -> None:
@@ -121,6 +138,9 @@ class TransitionModel:
         a = check_index(action, self.n_actions, "action", "TransitionModel.observe")
         s2 = check_index(next_state, self.n_states, "next_state", "TransitionModel.observe")
         first_visit = self.visits[s, a] == 0
+        if self.window_mode == "reference":
+            self._observe_reference(s, a, s2, first_visit)
+            return
         self._add(s, a, s2)
         forgotten = -1
         if self.window is not None:
@@ -130,6 +150,35 @@ class TransitionModel:
                 forgotten = window.popleft()
                 self._remove(s, a, forgotten)
         self._refresh_row(s, a, s2, first_visit, forgotten)
+
+    def _observe_reference(self, s: int, a: int, s2: int, first_visit: bool) -> None:
+        windows = self._binary[s][a]
+        assert self.window is not None
+        if s2 in windows:
+            for j, bits in windows.items():
+                bits.append(1 if j == s2 else 0)
+        else:
+            windows[s2] = deque([1], maxlen=self.window)
+        counts = self._outcome_counts[s][a]
+        row = self.probabilities[s, a]
+        if first_visit and self.prior_value != 0.0:
+            row[:] = 0.0
+        for j, bits in windows.items():
+            ones = sum(bits)
+            if ones and j not in counts:
+                self._predecessors[j][(s, a)] = None
+            elif not ones and j in counts:
+                del self._predecessors[j][(s, a)]
+            if ones:
+                counts[j] = ones
+            else:
+                counts.pop(j, None)
+            self.counts[s, a, j] = ones
+        total = sum(counts.values())
+        self.visits[s, a] = total
+        for j in windows:
+            row[j] = counts.get(j, 0) / total
+        self._successors[s][a] = [(j, counts[j] / total) for j in sorted(counts)]
 
     def _add(self, s: int, a: int, s2: int) -> None:
         counts = self._outcome_counts[s][a]

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from neurorl.models.reward import RewardKind, RewardModel, make_reward_model
-from neurorl.models.transition import Estimate, Prior, TransitionModel, check_index
+from neurorl.models.transition import Estimate, Prior, TransitionModel, WindowMode, check_index
 
 FloatArray = NDArray[np.float64]
 
@@ -33,6 +33,7 @@ class WorldModel:
         estimate: ``"counts"`` or ``"running"``.
         prior: ``"zero"`` or ``"uniform"`` for unvisited pairs.
         reward: reward model name, see :func:`neurorl.models.reward.make_reward_model`.
+        window_mode: ``"exact"`` or ``"reference"`` (E3 reference window, X30).
 
     Attributes:
         transitions: the :class:`TransitionModel`.
@@ -54,10 +55,13 @@ class WorldModel:
         estimate: Estimate = "counts",
         prior: Prior = "zero",
         reward: RewardKind = "last_per_transition",
+        window_mode: WindowMode = "exact",
     ) -> None:
         self.n_states = n_states
         self.n_actions = n_actions
-        self.transitions = TransitionModel(n_states, n_actions, window, estimate, prior)
+        self.transitions = TransitionModel(
+            n_states, n_actions, window, estimate, prior, window_mode
+        )
         self.rewards: RewardModel = make_reward_model(reward, n_states, n_actions)
         self.terminal: NDArray[np.bool_] = np.zeros(n_states, dtype=bool)
         self.absorbing: NDArray[np.bool_] = np.zeros(n_states, dtype=bool)
