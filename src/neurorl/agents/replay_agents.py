@@ -206,6 +206,14 @@ class ModelBasedConfig:
             raise ValueError(
                 f"ModelBasedConfig.model_window must be >= 1 or None, got {self.model_window}"
             )
+        if (
+            self.planner == "prioritized_sweeping"
+            and self.queue_capacity is None
+            and self.cycle_length is None
+        ):
+            raise ValueError(
+                "ModelBasedConfig: an unbounded queue needs cycle_length (E1 reference: 54)"
+            )
         if self.model_window_mode == "reference" and self.model_window is None:
             raise ValueError("ModelBasedConfig: model_window_mode='reference' needs model_window")
         if isinstance(self.predecessor_threshold, str) and self.predecessor_threshold not in (

@@ -59,16 +59,18 @@ def q_learning_pass(
     The hot loop of all model-free strategies: list reads and float arithmetic only.
     """
     rows, v, n = values.rows, values.v, done_so_far
-    for s, a, r, s2, done in order:
-        if n >= limit:
-            return n, "budget"
+    after_backup = stop.after_backup
+    set_value = values.set
+    remaining = limit - n
+    for s, a, r, s2, done in order if len(order) <= remaining else order[:remaining]:
         old = rows[s][a]
-        target = r if done else r + gamma * v[s2]
-        new = old + alpha * (target - old)
-        values.set(s, a, new)
+        new = old + alpha * ((r if done else r + gamma * v[s2]) - old)
+        set_value(s, a, new)
         n += 1
-        if stop.after_backup(s, a, old, new):
+        if after_backup(s, a, old, new):
             return n, "criterion"
+    if len(order) > remaining:
+        return n, "budget"
     return n, None
 
 
