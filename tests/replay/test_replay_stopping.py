@@ -240,3 +240,13 @@ def test_value_table_keeps_v_equal_to_the_masked_max():
         expected = np.where(allowed, q, -np.inf).max(axis=1)
         expected[5] = 0.0
         assert table.v == pytest.approx(expected.tolist())
+
+
+def test_value_table_gives_value_zero_to_states_without_actions():
+    allowed = np.array([[True, True], [False, False]])
+    table = ValueTable(np.full((2, 2), 5.0), allowed)
+    assert table.v == [5.0, 0.0]
+    table.set_zero_value(1, False)  # still no action: stays 0
+    assert table.v[1] == 0.0
+    with pytest.raises(ValueError, match="zero_value has shape"):
+        ValueTable(np.zeros((2, 2)), zero_value=[True])

@@ -284,6 +284,8 @@ class _ReplayAgentBase:
     def act(self, state: int) -> int:
         """Sample an action from Eq. 2 with one uniform draw (inverse CDF)."""
         row, allowed = self.values.rows[state], self.values.allowed_index[state]
+        if not allowed:
+            raise ValueError(f"{type(self).__name__}.act: state {state} has no allowed action")
         best = max([row[a] for a in allowed])
         weights = [math.exp(self.beta * (row[a] - best)) for a in allowed]
         threshold = self.rng.random() * math.fsum(weights)

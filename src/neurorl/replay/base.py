@@ -106,17 +106,17 @@ class ValueTable:
         mask = np.ones(array.shape, dtype=bool) if allowed is None else np.asarray(allowed, bool)
         if mask.shape != array.shape:
             raise ValueError(f"ValueTable: allowed has shape {mask.shape}, need {array.shape}")
-        if not mask.any(axis=1).all():
-            raise ValueError(
-                f"ValueTable: state {int(np.flatnonzero(~mask.any(axis=1))[0])} has no allowed action"
-            )
         self.allowed_index: list[list[int]] = [np.flatnonzero(row).tolist() for row in mask]
         self.allowed_rows: list[list[bool]] = mask.tolist()
-        self.zero_value: list[bool] = (
-            [False] * self.n_states
-            if zero_value is None
-            else np.asarray(zero_value, dtype=bool).tolist()
+        forced = (
+            np.zeros(self.n_states, bool) if zero_value is None else np.asarray(zero_value, bool)
         )
+        if forced.shape != (self.n_states,):
+            raise ValueError(
+                f"ValueTable: zero_value has shape {forced.shape}, need ({self.n_states},)"
+            )
+        # A state without allowed actions (a terminal state, E3's emptied goal) has value 0.
+        self.zero_value: list[bool] = (forced | ~mask.any(axis=1)).tolist()
         self.rows: list[list[float]] = array.tolist()
         self.v: list[float] = [self._max(s) for s in range(self.n_states)]
 
@@ -147,7 +147,7 @@ class ValueTable:
 
     def set_zero_value(self, state: int, zero: bool = True) -> None:
         """Force (or stop forcing) V(state) = 0, e.g. when a goal becomes absorbing."""
-        self.zero_value[state] = zero
+        self.zero_value[state] = zero or not self.allowed_index[state]
         self.v[state] = self._max(state)
 
     def fill_state(self, state: int, value: float) -> None:
