@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from neurorl.models import Estimate, Prior, RewardKind, WindowMode, WorldModel
 from neurorl.replay import (
+    NO_REPLAY,
     BackwardReplay,
     DynaPlanning,
     EpisodicMemory,
@@ -304,7 +305,7 @@ class _ReplayAgentBase:
     def replay_phase(self, budget: int | None = None) -> ReplayCost:
         """Run one phase with the configured stop criterion, within ``min(budget, config)``."""
         if self.strategy is None:
-            return ReplayCost(0, 0, 0.0, "none")
+            return NO_REPLAY
         limits = [b for b in (budget, self.budget) if b is not None]
         cost = self.strategy.replay(
             self.values, self.rng, self._make_stop(), min(limits, default=None)

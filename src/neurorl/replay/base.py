@@ -14,7 +14,6 @@ backup costs a few list reads and float operations (no numpy scalar indexing, no
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol
 
@@ -89,6 +88,8 @@ class ValueTable:
         "n_actions",
         "n_states",
         "rows",
+        "single",
+        "tracked",
         "v",
         "zero_value",
     )
@@ -117,6 +118,9 @@ class ValueTable:
             )
         # A state without allowed actions (a terminal state, E3's emptied goal) has value 0.
         self.zero_value: list[bool] = (forced | ~mask.any(axis=1)).tolist()
+        # tracked[s][a]: the pair enters V(s) (allowed, and V(s) not forced to 0).
+        self.tracked: list[list[bool]] = (mask & ~forced[:, None]).tolist()
+        self.single: list[bool] = [len(index) == 1 for index in self.allowed_index]
         self.rows: list[list[float]] = array.tolist()
         self.v: list[float] = [self._max(s) for s in range(self.n_states)]
 
@@ -137,17 +141,20 @@ class ValueTable:
         row = self.rows[state]
         old = row[action]
         row[action] = value
-        if self.allowed_rows[state][action] and not self.zero_value[state]:
-            best = self.v[state]
-            if value >= best:
-                self.v[state] = value
-            elif old == best:
-                self.v[state] = self._max(state)
+        if self.tracked[state][action]:
+            v = self.v
+            if value >= v[state] or self.single[state]:
+                v[state] = value
+            elif old == v[state]:
+                v[state] = max([row[a] for a in self.allowed_index[state]])
         return old
 
     def set_zero_value(self, state: int, zero: bool = True) -> None:
         """Force (or stop forcing) V(state) = 0, e.g. when a goal becomes absorbing."""
         self.zero_value[state] = zero or not self.allowed_index[state]
+        self.tracked[state] = [
+            allowed and not self.zero_value[state] for allowed in self.allowed_rows[state]
+        ]
         self.v[state] = self._max(state)
 
     def fill_state(self, state: int, value: float) -> None:
@@ -236,12 +243,3 @@ def check_transition(transition: Transition, n_states: int, n_actions: int, wher
         raise ValueError(
             f"{where}: transition {tuple(transition)} has an action outside [0, {n_actions})"
         )
-
-
-def as_transitions(items: Sequence[Sequence[float]]) -> list[Transition]:
-    """Build :class:`Transition` tuples from ``(s, a, r, s'[, done])`` sequences."""
-    out = []
-    for item in items:
-        done = bool(item[4]) if len(item) > 4 else False
-        out.append(Transition(int(item[0]), int(item[1]), float(item[2]), int(item[3]), done))
-    return out
