@@ -1,6 +1,8 @@
 """EpisodicMemory (FIFO, episodes) and PriorityBuffer (per-(s, a) priority queue)."""
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from neurorl.replay import EpisodicMemory, PriorityBuffer, Transition
 
@@ -155,3 +157,75 @@ def test_many_replacements_keep_the_heap_consistent():
 def test_priority_buffer_bad_configuration(kwargs, message):
     with pytest.raises(ValueError, match=message):
         PriorityBuffer(**kwargs)
+
+
+class NaivePriorityList:
+    """A sorted-list reference implementation of the rules (independent of the heap)."""
+
+    def __init__(self, capacity, threshold, full_policy, ties):
+        self.capacity, self.threshold, self.full_policy, self.ties = (
+            capacity,
+            threshold,
+            full_policy,
+            ties,
+        )
+        self.entries = []  # [key, priority, seq]
+        self.seq = 0
+
+    def rank(self, entry):  # smaller pops first
+        return (-entry[1], -entry[2] if self.ties == "lifo" else entry[2])
+
+    def insert(self, key, priority):
+        if priority <= self.threshold:
+            return False
+        current = next((e for e in self.entries if e[0] == key), None)
+        if current is not None:
+            if priority <= current[1]:
+                return False
+            self.entries.remove(current)
+        elif self.capacity is not None and len(self.entries) >= self.capacity:
+            if self.full_policy == "reject":
+                return False
+            lowest = max(self.entries, key=self.rank)
+            if priority <= lowest[1]:
+                return False
+            self.entries.remove(lowest)
+        self.seq += 1
+        self.entries.append([key, priority, self.seq])
+        return True
+
+    def pop(self):
+        if not self.entries:
+            return None
+        best = min(self.entries, key=self.rank)
+        self.entries.remove(best)
+        return best[0], best[1]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    capacity=st.one_of(st.none(), st.integers(1, 5)),
+    full_policy=st.sampled_from(["reject", "evict_lowest"]),
+    ties=st.sampled_from(["lifo", "fifo"]),
+    operations=st.lists(
+        st.one_of(
+            st.tuples(
+                st.just("insert"),
+                st.integers(0, 6),
+                st.sampled_from([0.0, 0.1, 0.5, 0.5, 1.0, 2.0]),
+            ),
+            st.tuples(st.just("pop"), st.just(0), st.just(0.0)),
+        ),
+        max_size=60,
+    ),
+)
+def test_priority_buffer_matches_a_naive_reference(capacity, full_policy, ties, operations):
+    buffer = PriorityBuffer(capacity, 0.05, full_policy, ties)
+    reference = NaivePriorityList(capacity, 0.05, full_policy, ties)
+    for op, state, priority in operations:
+        if op == "insert":
+            assert buffer.insert((state, 0), priority) == reference.insert((state, 0), priority)
+        else:
+            assert buffer.pop() == reference.pop()
+        assert len(buffer) == len(reference.entries)
+    assert drain(buffer) == [tuple(x) for x in iter(reference.pop, None)]
