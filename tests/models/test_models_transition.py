@@ -157,3 +157,19 @@ def test_reference_window_shifts_only_known_successors():
 def test_reference_window_needs_a_size():
     with pytest.raises(ValueError, match="needs a window size"):
         TransitionModel(3, 1, window_mode="reference")
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"window": 3}, {"estimate": "running"}, {"window": 3, "window_mode": "reference"}],
+)
+def test_leading_to_carries_the_current_probabilities(kwargs):
+    rng = np.random.default_rng(4)
+    model = TransitionModel(5, 2, **kwargs)
+    for s, a, s2 in random_observations(rng, 5, 2, 200):
+        model.observe(s, a, s2)
+        for target in range(5):
+            items = dict(model.leading_to(target))
+            assert set(items) == set(model.predecessors(target))
+            for (ps, pa), p in items.items():
+                assert p == pytest.approx(model.probabilities[ps, pa, target], abs=1e-12)

@@ -29,6 +29,7 @@ The model keeps two synchronised forms: dense numpy arrays (``counts``, ``visits
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Iterable
 from typing import Literal
 
 import numpy as np
@@ -119,14 +120,14 @@ class TransitionModel:
             [deque() for _ in range(n_actions)] for _ in range(n_states)
         ]
         # Sparse forms for the per-backup loops: [(s', p), ...] per (s, a), and, per arrival
-        # state, the insertion-ordered pairs (s'', a'') whose window holds that arrival.
+        # state s', the insertion-ordered pairs (s'', a'') whose window holds s', with T(s'',a'',s').
         self._successors: list[list[list[tuple[int, float]]]] = [
             [[] for _ in range(n_actions)] for _ in range(n_states)
         ]
         self._outcome_counts: list[list[dict[int, int]]] = [
             [{} for _ in range(n_actions)] for _ in range(n_states)
         ]
-        self._predecessors: list[dict[tuple[int, int], None]] = [{} for _ in range(n_states)]
+        self._predecessors: list[dict[tuple[int, int], float]] = [{} for _ in range(n_states)]
         self._binary: list[list[dict[int, deque[int]]]] = [
             [{} for _ in range(n_actions)] for _ in range(n_states)
         ]
@@ -166,7 +167,7 @@ class TransitionModel:
         for j, bits in windows.items():
             ones = sum(bits)
             if ones and j not in counts:
-                self._predecessors[j][(s, a)] = None
+                self._predecessors[j][(s, a)] = 0.0
             elif not ones and j in counts:
                 del self._predecessors[j][(s, a)]
             if ones:
@@ -178,13 +179,13 @@ class TransitionModel:
         self.visits[s, a] = total
         for j in windows:
             row[j] = counts.get(j, 0) / total
-        self._successors[s][a] = [(j, counts[j] / total) for j in sorted(counts)]
+        self._publish(s, a, [(j, counts[j] / total) for j in sorted(counts)])
 
     def _add(self, s: int, a: int, s2: int) -> None:
         counts = self._outcome_counts[s][a]
         if s2 not in counts:
             counts[s2] = 0
-            self._predecessors[s2][(s, a)] = None
+            self._predecessors[s2][(s, a)] = 0.0
         counts[s2] += 1
         self.counts[s, a, s2] += 1
         self.visits[s, a] += 1
@@ -210,7 +211,7 @@ class TransitionModel:
             for j in counts:
                 row[j] = row[j] * (1.0 - 1.0 / n)
             row[s2] += 1.0 / n
-            self._successors[s][a] = [(j, float(row[j])) for j in sorted(counts)]
+            self._publish(s, a, [(j, float(row[j])) for j in sorted(counts)])
             return
         if forgotten >= 0 and forgotten not in counts:
             row[forgotten] = 0.0
@@ -218,7 +219,12 @@ class TransitionModel:
         successors = [(j, counts[j] / visits) for j in sorted(counts)]
         for j, p in successors:
             row[j] = p
+        self._publish(s, a, successors)
+
+    def _publish(self, s: int, a: int, successors: list[tuple[int, float]]) -> None:
         self._successors[s][a] = successors
+        for j, p in successors:
+            self._predecessors[j][(s, a)] = p
 
     # -- queries -------------------------------------------------------------------------------
     def successors(self, state: int, action: int) -> list[tuple[int, float]]:
@@ -246,6 +252,13 @@ class TransitionModel:
             return pairs
         p = self.probabilities
         return [(s2, a2) for s2, a2 in pairs if p[s2, a2, s] > threshold]
+
+    def leading_to(self, state: int) -> Iterable[tuple[tuple[int, int], float]]:
+        """Live ``((s'', a''), T(s'', a'', state))`` items of the predecessor index.
+
+        No copy and no checks (hot path): do not modify the model while iterating over it.
+        """
+        return self._predecessors[state].items()
 
     def known_pairs(self) -> NDArray[np.bool_]:
         """``(S, A)`` mask of the pairs with at least one outcome in the model."""

@@ -87,7 +87,7 @@ class WorldModel:
     def known_pairs(self) -> list[tuple[int, int]]:
         """Pairs with at least one outcome, excluding absorbing states, in ``(s, a)`` order."""
         known = self.transitions.known_pairs() & ~self.absorbing[:, None]
-        return [(int(s), int(a)) for s, a in np.argwhere(known)]
+        return [(s, a) for s, a in np.argwhere(known).tolist()]
 
     def predecessors(self, state: int, threshold: float | None = None) -> list[tuple[int, int]]:
         """Pairs leading to ``state`` (see :meth:`TransitionModel.predecessors`), minus absorbing."""

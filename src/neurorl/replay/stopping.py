@@ -26,7 +26,6 @@ import warnings
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
 
 from neurorl.models.world import WorldModel
 from neurorl.replay.base import StopCriterion, ValueTable
@@ -227,39 +226,58 @@ class BellmanResidualBelow:
         self.model = model
         self.gamma = float(gamma)
         self._values: ValueTable | None = None
-        self._residual: NDArray[np.float64] = np.zeros((model.n_states, model.n_actions))
-        self._known: NDArray[np.bool_] = np.zeros((model.n_states, model.n_actions), dtype=bool)
+        self._residual: list[list[float]] = []
+        self._known: list[list[bool]] = []
         self._v: list[float] = []
+        self._total = 0.0
 
     def begin(self, values: ValueTable) -> bool:
         """Compute every known pair's residual; stop at once if already converged."""
         model = self.model
         self._values = values
         self._v = list(values.v)
-        self._known = model.transitions.known_pairs() & ~model.absorbing[:, None]
+        known = model.transitions.known_pairs() & ~model.absorbing[:, None]
         target = model.rewards.expected + self.gamma * (
             model.transitions.probabilities @ values.values_array()
         )
-        self._residual = np.where(self._known, target - values.to_array(), 0.0)
-        return self.total() < self.epsilon
+        residual = np.where(known, target - values.to_array(), 0.0)
+        self._known = known.tolist()
+        self._residual = residual.tolist()
+        self._total = float(np.abs(residual).sum())
+        return self._total < self.epsilon
 
     def total(self) -> float:
         r""":math:`\sum_{known}|\delta_{s,a}|` (Eq. 7's left-hand side)."""
-        return float(np.abs(self._residual).sum())
+        return self._total
 
     def after_backup(self, state: int, action: int, old: float, new: float) -> bool:
         """Update the residuals touched by the backup and test Eq. 7."""
         assert self._values is not None, "BellmanResidualBelow.begin was not called"
-        residual = self._residual
-        if self._known[state, action]:
-            residual[state, action] -= new - old
+        residual, known = self._residual, self._known
+        if known[state][action]:
+            self._shift(state, action, old - new)
         v_new = self._values.v[state]
         dv = v_new - self._v[state]
         if dv != 0.0:
             self._v[state] = v_new
-            column = self.model.transitions.probabilities[:, :, state]
-            residual += np.where(self._known, (self.gamma * dv) * column, 0.0)
-        return self.total() < self.epsilon
+            scale, total = self.gamma * dv, self._total
+            for (s2, a2), p in self.model.transitions.leading_to(state):
+                if known[s2][a2]:
+                    row = residual[s2]
+                    before = row[a2]
+                    row[a2] = after = before + scale * p
+                    total += abs(after) - abs(before)
+            self._total = total
+        if self._total < self.epsilon:
+            # Confirm with an exact sum, so rounding in the running total cannot stop early.
+            self._total = sum(abs(r) for row in residual for r in row)
+        return self._total < self.epsilon
+
+    def _shift(self, state: int, action: int, change: float) -> None:
+        row = self._residual[state]
+        before = row[action]
+        row[action] = before + change
+        self._total += abs(before + change) - abs(before)
 
     def after_pass(self) -> bool:
         """Passes play no role in Eq. 7."""
