@@ -88,3 +88,13 @@ def test_world_model_known_pairs_skip_absorbing_states_and_record_terminals():
     assert model.predecessors(2) == []
     with pytest.raises(ValueError, match="state 5 outside"):
         model.set_absorbing(5)
+
+
+def test_predecessor_items_filter_by_threshold_and_absorbing_states():
+    model = WorldModel(4, 1)
+    for s, s2 in [(0, 3), (1, 3), (1, 2), (2, 3)]:
+        model.observe(s, 0, 0.0, s2)
+    assert model.predecessor_items(3) == [((0, 0), 1.0), ((1, 0), 0.5), ((2, 0), 1.0)]
+    assert model.predecessor_items(3, threshold=0.5) == [((0, 0), 1.0), ((2, 0), 1.0)]
+    model.set_absorbing(2)
+    assert model.predecessor_items(3) == [((0, 0), 1.0), ((1, 0), 0.5)]

@@ -96,6 +96,19 @@ class WorldModel:
             return pairs
         return [(s, a) for s, a in pairs if not self.absorbing[s]]
 
+    def predecessor_items(
+        self, state: int, threshold: float | None = None
+    ) -> list[tuple[tuple[int, int], float]]:
+        """``[((s'', a''), T(s'', a'', state)), ...]`` for the pairs of :meth:`predecessors`."""
+        items = self.transitions.leading_to(state)
+        absorbing = self.absorbing.tolist() if self.absorbing.any() else None
+        return [
+            (pair, p)
+            for pair, p in items
+            if (threshold is None or p > threshold)
+            and (absorbing is None or not absorbing[pair[0]])
+        ]
+
     def set_absorbing(self, state: int, absorbing: bool = True) -> None:
         """Mark ``state`` absorbing (E3: a goal's outgoing transitions are ignored)."""
         self.absorbing[check_index(state, self.n_states, "state", "WorldModel.set_absorbing")] = (

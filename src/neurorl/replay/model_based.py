@@ -123,25 +123,20 @@ class PrioritizedSweeping:
     ) -> None:
         """Insert every predecessor ``(s'', a'')`` of ``state`` with its priority."""
         model, gamma, rows, v = self.model, self.gamma, values.rows, values.v
-        pairs = model.predecessors(state, self.predecessor_threshold)
-        if rng is not None and self.shuffle_predecessors and len(pairs) > 1:
-            pairs = [pairs[i] for i in rng.permutation(len(pairs))]
-        probabilities = model.transitions.probabilities
-        for s2, a2 in pairs:
+        items = model.predecessor_items(state, self.predecessor_threshold)
+        if rng is not None and self.shuffle_predecessors and len(items) > 1:
+            items = [items[i] for i in rng.permutation(len(items))]
+        for (s2, a2), probability in items:
             error = prioritized_sweeping_priority(model.backup(v, s2, a2, gamma), rows[s2][a2])
             if self.priority_rule == "predecessor":
                 priority = error
             elif self.priority_rule == "arrival":
                 if error <= 0.0:
                     continue
-                priority = arrival_priority(popped_priority, float(probabilities[s2, a2, state]))
+                priority = arrival_priority(popped_priority, probability)
             else:
                 priority = sample_weighted_priority(
-                    float(probabilities[s2, a2, state]),
-                    model.rewards.rows[s2][a2],
-                    gamma,
-                    v[state],
-                    rows[s2][a2],
+                    probability, model.rewards.rows[s2][a2], gamma, v[state], rows[s2][a2]
                 )
             self.queue.insert((s2, a2), priority)
 
