@@ -20,7 +20,9 @@ A *pass* is one sweep of the buffer (``len(buffer)`` draws for :class:`UniformRe
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Sequence
+from typing import Literal
 
 import numpy as np
 
@@ -168,7 +170,7 @@ class ShuffledReplay(_OrderedReplay):
         alpha: float,
         gamma: float,
         reshuffle_each_pass: bool = False,
-        buffer: str = "latest",
+        buffer: Literal["latest", "reference"] = "latest",
     ) -> None:
         super().__init__(memory, alpha, gamma)
         if buffer not in ("latest", "reference"):
@@ -177,7 +179,8 @@ class ShuffledReplay(_OrderedReplay):
             )
         self.reshuffle_each_pass = reshuffle_each_pass
         self.buffer = buffer
-        self._pending: list[Transition] = []
+        # Only the newest N transitions since the last phase can enter the reference buffer.
+        self._pending: deque[Transition] = deque(maxlen=memory.capacity)
         self._reference: list[Transition] = []
         self._order: list[Transition] = []
 
@@ -191,9 +194,9 @@ class ShuffledReplay(_OrderedReplay):
         """A permutation drawn at pass 0 (and at every pass if ``reshuffle_each_pass``)."""
         if pass_index == 0:
             if self.buffer == "reference":
-                merged = self._pending[::-1] + self._reference
+                merged = list(reversed(self._pending)) + self._reference
                 self._reference = merged[: self.memory.capacity]
-                self._pending = []
+                self._pending.clear()
                 base = self._reference
             else:
                 base = self.memory.oldest_first()
