@@ -223,3 +223,29 @@ def test_configs_are_frozen_and_serialisable():
         config.gamma = 0.5  # type: ignore[misc]
     as_dict = dataclasses.asdict(config)
     assert as_dict["stop"]["kind"] == "exhausted" and as_dict["trigger"]["kind"] == "end_of_trial"
+
+
+# Golden regression values (STYLE.md tier 5): seed 42, 10 episodes of open_maze_3x3, 200-step cap.
+# They pin the exact behaviour (decisions, replay order, stop points). Regenerate only
+# deliberately, saying why in the commit message.
+GOLDEN = {
+    "none": (3.0129592123393527, 0, [44, 19, 8, 8, 15, 26, 7, 15, 6, 10]),
+    "backward": (25.268232928607464, 4412, [44, 18, 12, 20, 13, 31, 72, 39, 4, 24]),
+    "shuffled": (26.23483809191559, 5796, [44, 14, 6, 34, 29, 20, 28, 32, 6, 88]),
+    "sweeping": (25.268258079999995, 50, [44, 30, 20, 13, 31, 72, 39, 4, 24, 15]),
+    "value_iteration": (25.268258079999995, 85, [44, 11, 31, 37, 59, 4, 24, 15, 40, 66]),
+    "dyna": (13.485082049057972, 1030, [28, 15, 10, 6, 8, 11, 8, 6, 5, 6]),
+    "uniform": (26.404801542050848, 3500, [44, 13, 36, 34, 35, 22, 23, 4, 16, 12]),
+    "prioritized": (5.862634533865666, 182, [44, 15, 5, 4, 5, 8, 7, 5, 8, 4]),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(GOLDEN))
+def test_golden_regression(kind):
+    env = open_maze_3x3()
+    agent = make(kind, env, seed=42)
+    lengths = [run_episode(env, agent, 200, seed=e).length for e in range(10)]
+    q_sum, backups, expected_lengths = GOLDEN[kind]
+    assert lengths == expected_lengths
+    assert agent.total_backups == backups
+    assert float(agent.q.sum()) == pytest.approx(q_sum, abs=1e-10)
