@@ -249,3 +249,22 @@ def test_golden_regression(kind):
     assert lengths == expected_lengths
     assert agent.total_backups == backups
     assert float(agent.q.sum()) == pytest.approx(q_sum, abs=1e-10)
+
+
+def greedy_path_length(env, q, max_steps=50):
+    s = int(np.argmax(env.start_distribution))
+    for step in range(1, max_steps + 1):
+        a = int(np.argmax(np.where(env.allowed_actions[s], q[s], -np.inf)))
+        s = int(np.argmax(env.transition[s, a]))  # the diagnostic mazes are deterministic
+        if env.terminal[s]:
+            return step
+    return None
+
+
+@pytest.mark.parametrize("kind", ["backward", "shuffled", "sweeping", "value_iteration", "dyna"])
+def test_replay_agents_learn_the_optimal_path_of_the_open_maze(kind):
+    env = open_maze_3x3()  # optimum: 4 steps
+    agent = make(kind, env, seed=5, beta=10.0)
+    for episode in range(30):
+        run_episode(env, agent, 300, seed=episode)
+    assert greedy_path_length(env, agent.q) == 4
