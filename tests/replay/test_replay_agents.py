@@ -199,6 +199,7 @@ def test_absorbing_goal_and_goal_reset_for_the_e3_expert():
         ),
         (lambda: ModelBasedConfig(predecessor_threshold="often"), "predecessor_threshold"),
         (lambda: DynaQConfig(planning_steps=-1), "planning_steps must be >= 0"),
+        (lambda: DynaQConfig(alpha=1.5), "alpha must lie"),
         (lambda: Trigger("on_arrival"), "needs at least one state"),
     ],
 )

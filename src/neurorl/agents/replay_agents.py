@@ -550,6 +550,7 @@ class DynaQConfig:
     def __post_init__(self) -> None:
         if self.planning_steps < 0:
             raise ValueError(f"DynaQConfig.planning_steps must be >= 0, got {self.planning_steps}")
+        self.as_replay_config()  # validates alpha, gamma, beta and the model window
 
     def as_replay_config(self) -> QReplayConfig:
         """The equivalent :class:`QReplayConfig` (validates the shared fields)."""
