@@ -9,6 +9,7 @@ from neurorl.replay import (
     AnyOf,
     BellmanResidualBelow,
     MaxPasses,
+    ReplayCapWarning,
     ReplayDidNotConverge,
     StopConfig,
     SumDeltaBelow,
@@ -171,7 +172,7 @@ def test_max_passes_stop_warn_raise():
         criterion.begin(TABLE)
         assert not criterion.after_pass()
         if on_reach == "warn":
-            with pytest.warns(RuntimeWarning, match="2 passes"):
+            with pytest.warns(ReplayCapWarning, match="2 passes"):
                 assert criterion.after_pass()
         else:
             assert criterion.after_pass()

@@ -54,7 +54,7 @@ class StopConfig:
     max_passes: int | None = None
     """Also stop after this many passes (``None``: no cap)."""
     on_max_passes: OnReach = "stop"
-    """At ``max_passes``: ``stop``, ``warn`` (stop with a RuntimeWarning) or ``raise``."""
+    """At ``max_passes``: ``stop``, ``warn`` (stop with a ReplayCapWarning) or ``raise``."""
 
     def __post_init__(self) -> None:
         if self.kind not in ("sum_delta", "activation", "bellman_residual", "exhausted", "none"):

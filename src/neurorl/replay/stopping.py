@@ -39,6 +39,10 @@ class ReplayDidNotConverge(RuntimeError):
     """A replay phase hit a cap configured with ``on_reach="raise"``."""
 
 
+class ReplayCapWarning(UserWarning):
+    """A replay phase hit a cap configured with ``on_reach="warn"`` (it stopped there)."""
+
+
 def check_epsilon(epsilon: float, where: str) -> float:
     """Return ``epsilon`` as float; raise ``ValueError`` unless it is finite and > 0."""
     if not (epsilon > 0 and math.isfinite(epsilon)):
@@ -301,7 +305,11 @@ class UntilExhausted:
 
 
 class MaxPasses:
-    """Stop after ``n`` passes; ``on_reach`` = ``"stop"``, ``"warn"`` (stop and warn) or ``"raise"``."""
+    """Stop after ``n`` passes.
+
+    ``on_reach``: ``"stop"``, ``"warn"`` (stop and warn with :class:`ReplayCapWarning`) or
+    ``"raise"`` (:class:`ReplayDidNotConverge`).
+    """
 
     def __init__(self, n: int, on_reach: OnReach = "stop") -> None:
         if n < 1:
@@ -330,7 +338,7 @@ class MaxPasses:
         if self.on_reach == "raise":
             raise ReplayDidNotConverge(message)
         if self.on_reach == "warn":
-            warnings.warn(message, RuntimeWarning, stacklevel=3)
+            warnings.warn(message, ReplayCapWarning, stacklevel=3)
         return True
 
 
