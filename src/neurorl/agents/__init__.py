@@ -1,6 +1,25 @@
-"""Agents behind one protocol (:class:`Agent`); model-free tabular agents."""
+"""Agents behind one protocol (:class:`Agent`): model-free tabular agents, replay agents."""
 
 from neurorl.agents.protocol import Agent, Planner
+from neurorl.agents.replay_agents import (
+    DynaQAgent,
+    DynaQConfig,
+    ModelBasedAgent,
+    ModelBasedConfig,
+    QReplayAgent,
+    QReplayConfig,
+)
 from neurorl.agents.tabular import TabularAgent, TabularAgentConfig
 
-__all__ = ["Agent", "Planner", "TabularAgent", "TabularAgentConfig"]
+__all__ = [
+    "Agent",
+    "DynaQAgent",
+    "DynaQConfig",
+    "ModelBasedAgent",
+    "ModelBasedConfig",
+    "Planner",
+    "QReplayAgent",
+    "QReplayConfig",
+    "TabularAgent",
+    "TabularAgentConfig",
+]
