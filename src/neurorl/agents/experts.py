@@ -287,6 +287,19 @@ else:  # pragma: no cover
     _mb_value_iteration_fast = mb_value_iteration
 
 
+def warm_up() -> None:
+    """Compile the fast planning loops now, so that timing a first plan does not include it."""
+    q = np.zeros((2, 1))
+    buffer = np.array([[0.0, 0.0, 1.0, 1.0]])
+    rng = np.random.default_rng(0)
+    _mf_replay_fast(q, buffer, 1, 0.5, 0.9, 100.0, 0.9, 0.1, 2, False, rng)
+    transition = np.zeros((2, 1, 2))
+    transition[0, 0, 1] = 1.0
+    known_pair = np.array([[True], [False]])
+    known_goal = np.array([False, True])
+    _mb_value_iteration_fast(q, transition, known_pair, np.zeros(2), known_goal, 0.9, 0.1, 2, rng)
+
+
 # --------------------------------------------------------------------------------------------
 # Configs
 

@@ -28,7 +28,14 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from neurorl.agents.experts import Expert, MBExpert, MBExpertConfig, MFExpert, MFExpertConfig
+from neurorl.agents.experts import (
+    Expert,
+    MBExpert,
+    MBExpertConfig,
+    MFExpert,
+    MFExpertConfig,
+    warm_up,
+)
 from neurorl.agents.meta_controller import EntropyAndCost, FixedExpert, MetaController
 from neurorl.analysis.massi2022_hybrid import hybrid_claims, plot_hybrid
 from neurorl.data import data_path
@@ -274,6 +281,8 @@ def build_agent(
 ) -> MetaController:
     """The meta-controller (with one or two experts) of agent ``name``."""
     spec = AGENTS[name]
+    if cfg.cost == "time" and fast:
+        warm_up()  # keep the compilation out of the measured planning times
     mb_seed, mf_seed, mc_seed = seed.spawn(3)
     experts: list[Expert] = []
     if spec.criterion in ("mb_only", "entropy_and_cost"):
