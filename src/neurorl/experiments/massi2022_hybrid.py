@@ -20,7 +20,6 @@ cumulative_seconds). The cost is the number of backups plus one per decision by 
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -28,6 +27,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
+from neurorl import robot
 from neurorl.agents.experts import (
     Expert,
     MBExpert,
@@ -222,49 +222,23 @@ class ContinuingWorld:
 
 
 def load_realistic_world(directory: str = "combining_MB_MF_replay") -> ContinuingWorld:
-    """The 38-state arena, departures and goal schedule from the reference data files.
+    """The 38-state arena, departures and goal schedule, read with :mod:`neurorl.robot`.
 
-    ``realisticWorld`` holds integer transition counts (``prob`` is a count); the duplicated
-    entry (32, 4 -> 14) is summed, as the reference sampler effectively does.
+    ``realisticWorld`` holds integer transition counts; the duplicated entry (32, 4 -> 14) is
+    summed, as the reference sampler effectively does. The departures and the first goal come
+    from ``keyStates.txt``, the goal move (state 34 from action 1601) from ``Goals.txt``.
     """
-    world_file = data_path(directory, "realisticWorld")
-    data = json.loads(world_file.read_text())
-    entries = data["transitionActions"]
-    n_states = 1 + max(
-        max(int(e["state"]), *(int(t["state"]) for t in e["transitions"])) for e in entries
-    )
-    counts = np.zeros((n_states, 8, n_states))
-    for entry in entries:
-        for t in entry["transitions"]:
-            counts[int(entry["state"]), int(t["action"]), int(t["state"])] += float(t["prob"])
-    totals = counts.sum(axis=2, keepdims=True)
-    if np.any(totals == 0):
-        s, a, _ = np.argwhere(totals == 0)[0]
-        raise ValueError(f"{world_file}: state {s}, action {a} has no successor")
-    departures: tuple[int, ...] = ()
-    goals: list[tuple[int, int, float]] = []
-    key_file = data_path(directory, "keyStates.txt")
-    for number, line in enumerate(key_file.read_text().splitlines(), start=1):
-        fields = line.split()
-        if not fields or fields[0].startswith("#"):
-            continue
-        if fields[0] == "init":
-            departures = tuple(int(x) for x in fields[1:])
-        elif fields[0] == "goal":
-            if len(fields) != 3:
-                raise ValueError(f"{key_file}:{number}: expected 'goal STATE VALUE', got {line!r}")
-            goals.append((1, int(fields[1]), float(fields[2])))
-    for change in json.loads(data_path(directory, "Goals.txt").read_text()):
-        goals.append(
-            (
-                int(change["iter"]),
-                int(change["new_goal"]["state"]),
-                float(change["new_goal"]["value"]),
-            )
-        )
-    if not departures or not goals:
-        raise ValueError(f"{key_file}: needs an 'init' and a 'goal' line")
-    return ContinuingWorld(counts / totals, departures, tuple(sorted(goals)))
+    counts = robot.load_realistic_world(data_path(directory, "realisticWorld")).counts
+    n_states = counts.shape[0]
+    keys = robot.load_key_states(data_path(directory, "keyStates.txt"), n_states=n_states)
+    changes = robot.load_goal_changes(data_path(directory, "Goals.txt"), n_states=n_states)
+    missing = np.argwhere(counts.sum(axis=2) == 0)
+    if len(missing):
+        s, a = missing[0]
+        raise ValueError(f"{directory}/realisticWorld: state {s}, action {a} has no successor")
+    moves = [(c.iteration, c.state, c.value) for c in changes]
+    goals = ((1, keys.goal_state, keys.goal_value), *moves)
+    return ContinuingWorld(robot.transition_from_counts(counts), keys.departures, goals)
 
 
 # ------------------------------------------------------------------------------------------
