@@ -208,3 +208,64 @@ def test_fast_path_is_bit_identical_to_the_reference_path() -> None:
     np.testing.assert_array_equal(mbq0, mbq1)
     np.testing.assert_array_equal(mfq0, mfq1)
     assert (u0, v0) == (u1, v1)  # the generators were consumed identically
+
+
+# --- cross-checks against the replay layer's independent implementations --------------------
+
+
+def test_mb_fixed_point_equals_neurorl_value_iteration() -> None:
+    from neurorl.rules.planning import value_iteration
+
+    transition = _random_mdp(6, 2, 12)
+    mb = MBExpert(6, 2, MBExpertConfig(epsilon=1e-11), np.random.default_rng(13))
+    _drive(mb, None, transition, 600, goal=5, seed=14)
+    assert mb.known_pair[:5].all()  # every pair of the non-goal states was learned
+    mb.plan(0)
+    reward = mb.transition[:, :, mb.known_goal] @ mb.goal_value[mb.known_goal]
+    expected, _ = value_iteration(mb.transition, reward, 0.95, tol=1e-13, terminal=mb.known_goal)
+    np.testing.assert_allclose(mb.q_values[:5], expected[:5], atol=1e-9)
+
+
+def test_mf_replay_stops_where_the_replay_layer_activation_decay_stops() -> None:
+    from neurorl.replay.stopping import ActivationDecay
+
+    rng = np.random.default_rng(15)
+    n = 30
+    buffer = np.column_stack(
+        [
+            rng.integers(0, 5, n),
+            rng.integers(0, 2, n),
+            (rng.random(n) < 0.2) * 1.0,
+            rng.integers(0, 5, n),
+        ]
+    ).astype(float)
+    q_start = rng.random((5, 2))
+    # Our loop, drawing tuples with replacement.
+    q = q_start.copy()
+    count = mf_replay(
+        q,
+        buffer,
+        n,
+        0.6,
+        0.9,
+        100.0,
+        activation_decay(100.0, 0.1),
+        0.1,
+        100_000,
+        True,
+        np.random.default_rng(16),
+    )
+    # The same draws, with the replay layer's criterion object deciding when to stop.
+    q_check, draws, stop = q_start.copy(), np.random.default_rng(16), ActivationDecay(0.1, 100.0)
+    stop.begin(None)
+    reference_count = 0
+    while True:
+        s, a, r, s_next = buffer[min(int(draws.random() * n), n - 1)]
+        s, a, s_next = int(s), int(a), int(s_next)
+        old = q_check[s, a]
+        q_check[s, a] = old + 0.6 * (r + 0.9 * q_check[s_next].max() - old)
+        reference_count += 1
+        if stop.after_backup(s, a, old, q_check[s, a]):
+            break
+    assert count == reference_count
+    np.testing.assert_allclose(q, q_check, rtol=0, atol=1e-12)
