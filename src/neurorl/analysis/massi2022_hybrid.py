@@ -181,7 +181,8 @@ def _plot_control(steps: pd.DataFrame, path: Path) -> Path:
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("action")
     ax.set_ylabel("share of decisions by MB")
-    ax.legend(fontsize=7)
+    if len(hybrid):
+        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
