@@ -252,6 +252,23 @@ def hybrid_claims(results: ResultsDir) -> list[Claim]:
                 "fig9c_tradeoff.png",
             )
         )
+    steps = results.table("steps")
+    window = 200
+    before = steps[steps["iteration"].between(SWITCH_ITERATION - window, SWITCH_ITERATION - 1)]
+    after = steps[steps["iteration"].between(SWITCH_ITERATION, SWITCH_ITERATION + window - 1)]
+    rate_before = before.groupby("agent")["reward"].sum() / before.groupby("agent")["run"].nunique()
+    rate_after = after.groupby("agent")["reward"].sum() / after.groupby("agent")["run"].nunique()
+    if len(rate_before) and len(rate_after):
+        slowed = {n: (rate_before[n], rate_after.get(n, 0.0)) for n in rate_before.index}
+        claims.append(
+            Claim(
+                "Every agent slows down after the goal moves at action 1600 (Fig. 9A).",
+                f"mean reward per run in the {window} actions before / after: "
+                + ", ".join(f"{n} {b:.1f}/{a:.1f}" for n, (b, a) in slowed.items()),
+                bool(all(a < b for b, a in slowed.values())),
+                "fig9a_cumulative_reward.png",
+            )
+        )
     if {"mb", "mf"} <= names:
         front = set(table.index[table["pareto"]])
         claims.append(
