@@ -154,7 +154,8 @@ def test_small_run_writes_tables_figures_and_claims(tmp_path: Path) -> None:
         "expert_control.png",
     }
     claims = EXPERIMENT.claims(results) if EXPERIMENT.claims else []
-    assert len(claims) == 6 and all(c.measured for c in claims)
+    # 400 actions end before the goal switch, so the slow-down claim is skipped.
+    assert len(claims) == 5 and all(c.measured for c in claims)
     # MF without replay charges exactly one unit per decision.
     assert summary.set_index(["agent", "run"]).loc[("mf", 0), "cumulative_cost"] == 400
 
