@@ -269,3 +269,25 @@ def test_mf_replay_stops_where_the_replay_layer_activation_decay_stops() -> None
             break
     assert count == reference_count
     np.testing.assert_allclose(q, q_check, rtol=0, atol=1e-12)
+
+
+def test_experts_act_alone_behind_the_agent_protocol() -> None:
+    from neurorl.agents.protocol import Agent
+    from neurorl.envs import corridor
+    from neurorl.runner.loop import run_episode
+
+    env = corridor()  # S....G: the optimum is 5 steps east
+    n_states, n_actions = env.transition.shape[:2]
+    mb = MBExpert(n_states, n_actions, MBExpertConfig(), np.random.default_rng(0))
+    mf = MFExpert(n_states, n_actions, MFExpertConfig(replay=True), np.random.default_rng(0))
+    assert isinstance(mb, Agent) and isinstance(mf, Agent)
+    lengths = {}
+    for expert in (mb, mf):
+        episodes = [run_episode(env, expert, max_steps=200, seed=i) for i in range(30)]
+        assert all(e.terminated for e in episodes[-5:])
+        lengths[expert.name] = [e.length for e in episodes]
+        assert expert.metrics()["plan/backups"] > 0
+    # The model-based expert knows the way after a few episodes: the last ones are near the
+    # optimum of 5 steps (the softmax with beta = 50 still explores a little).
+    assert np.mean(lengths["mb"][-5:]) <= 7
+    assert np.mean(lengths["mf"][-5:]) < np.mean(lengths["mf"][:3])

@@ -373,8 +373,6 @@ class MBExpertConfig:
             raise ValueError(f"MBExpertConfig.budget must be >= 0, got {self.budget}")
         if self.window_rule not in ("exact", "reference"):
             raise ValueError(f"MBExpertConfig.window_rule: unknown {self.window_rule!r}")
-        if self.window_rule == "reference" and self.window > 62:
-            raise ValueError("MBExpertConfig.window must be <= 62 with window_rule='reference'")
 
 
 # --------------------------------------------------------------------------------------------
@@ -405,12 +403,12 @@ class _StandaloneAgent:
         return self._act(int(observation))
 
     def end_episode(self, reward: float, observation: int, terminated: bool) -> None:
-        """Learn from the last transition (a terminal state is treated as absorbing)."""
+        """Learn from the last transition; a terminal or rewarded state gets ``Q = 0`` first."""
+        if terminated or reward > 0:
+            self.reward_received(int(observation))  # type: ignore[attr-defined]
         if self._previous is not None:
             s, a = self._previous
             self.learn(s, a, reward, int(observation))  # type: ignore[attr-defined]
-        if terminated or reward > 0:
-            self.reward_received(int(observation))  # type: ignore[attr-defined]
         self._previous = None
 
     def metrics(self) -> dict[str, float]:
