@@ -173,12 +173,14 @@ def expected_sarsa_td(
     ``probs_a_t`` has the shape of ``q_t`` and sums to 1 on the last axis. With a greedy
     ``pi`` this equals Q-learning; with the sampling policy it is the expectation of SARSA.
 
-    >>> float(expected_sarsa_td([0.0, 0.5], 1, 0.0, 0.9, [1.0, 2.0], [0.5, 0.5]))
+    >>> round(float(expected_sarsa_td([0.0, 0.5], 1, 0.0, 0.9, [1.0, 2.0], [0.5, 0.5])), 12)
     0.85
     """
     q_sa = _take(q_tm1, a_tm1)
     expectation = np.sum(np.asarray(probs_a_t) * np.asarray(q_t, dtype=np.float64), axis=-1)
-    delta: FloatArray = np.asarray(r_t, dtype=np.float64) + np.asarray(discount_t) * expectation - q_sa
+    delta: FloatArray = (
+        np.asarray(r_t, dtype=np.float64) + np.asarray(discount_t) * expectation - q_sa
+    )
     return delta
 
 
