@@ -20,10 +20,10 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
-from neurorl.agents.experts import HAVE_NUMBA, warm_up  # noqa: E402
-from neurorl.analysis.massi2022_hybrid import tradeoff_table  # noqa: E402
-from neurorl.experiments.massi2022_hybrid import EXPERIMENT, HybridConfig  # noqa: E402
-from neurorl.runner.run import run_experiment  # noqa: E402
+from neurorl.agents.experts import HAVE_NUMBA, warm_up
+from neurorl.analysis.massi2022_hybrid import tradeoff_table
+from neurorl.experiments.massi2022_hybrid import EXPERIMENT, HybridConfig
+from neurorl.runner.run import run_experiment
 
 
 def main() -> None:
@@ -48,7 +48,15 @@ def main() -> None:
         print(f"{len(ledger)} units, {iterations} iterations")
         print(f"CPU {cpu:.1f} s, wall {wall:.1f} s, {iterations / cpu:,.0f} iterations/s (CPU)")
         table = tradeoff_table(results.table("summary"))
-        columns = ["agent", "reward_q25", "reward_q50", "reward_q75", "cost_q50", "chebyshev", "pareto"]
+        columns = [
+            "agent",
+            "reward_q25",
+            "reward_q50",
+            "reward_q75",
+            "cost_q50",
+            "chebyshev",
+            "pareto",
+        ]
         print(table[columns].to_string(index=False, float_format=lambda x: f"{x:.3f}"))
         for claim in EXPERIMENT.claims(results) if EXPERIMENT.claims else []:
             print(f"[{'holds' if claim.holds else 'FAILS'}] {claim.claim} -- {claim.measured}")
