@@ -36,6 +36,8 @@ LABELS = {
 """Legend of each agent, in the paper's words."""
 SWITCH_ITERATION = 1601
 """The action at which the goal moves (``Goals.txt``), drawn as a vertical line."""
+LATE_ITERATION = 2500
+"""From here on the paper's MB 100 + MF 100 agent collects reward fastest (§4.2)."""
 
 
 def agent_order(table: pd.DataFrame) -> list[str]:
@@ -266,6 +268,19 @@ def hybrid_claims(results: ResultsDir) -> list[Claim]:
                 f"mean reward per run in the {window} actions before / after: "
                 + ", ".join(f"{n} {b:.1f}/{a:.1f}" for n, (b, a) in slowed.items()),
                 bool(all(a < b for b, a in slowed.values())),
+                "fig9a_cumulative_reward.png",
+            )
+        )
+    late = steps[steps["iteration"] >= LATE_ITERATION]
+    if "mbmf-mb100-mf100" in names and len(late) and len(names) > 1:
+        late_reward = late.groupby(["agent", "run"])["reward"].sum().groupby("agent").median()
+        claims.append(
+            Claim(
+                "From about action 2500, MB 100 + MF replay 100 accumulates reward faster than "
+                "all the others (Fig. 9A).",
+                f"median reward over actions {LATE_ITERATION}-end: "
+                + ", ".join(f"{n} {r:.1f}" for n, r in late_reward.sort_values().items()),
+                bool(late_reward.idxmax() == "mbmf-mb100-mf100"),
                 "fig9a_cumulative_reward.png",
             )
         )
