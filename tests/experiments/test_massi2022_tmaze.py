@@ -1,0 +1,285 @@
+"""Experiment 1 of Massi et al. (2022): the T-maze, the shared replay kernel and the claims."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from neurorl.data import data_path
+from neurorl.envs.tabular import MDPValidationError
+from neurorl.envs.tmaze import (
+    ACTION_NAMES,
+    follow_forward,
+    load_tmaze,
+    multiple_tmaze,
+    tmaze_rewards,
+)
+from neurorl.experiments import massi2022_common as common
+from neurorl.experiments.massi2022_common import AGENTS, AgentParameters, simulate
+from neurorl.experiments.massi2022_tmaze import (
+    REFERENCE,
+    TMazeConfig,
+    agent_parameters,
+    build_task,
+)
+from neurorl.runner.results import ResultsDir
+from neurorl.runner.run import run_experiment
+
+DATA = load_tmaze()
+
+
+# --- the environment ---------------------------------------------------------------------------
+
+
+def test_tmaze_invariants() -> None:
+    assert DATA.n_states == 54 and DATA.corridor.sum() == 32
+    assert np.allclose(DATA.transition.sum(axis=-1), 1.0)
+    corridors = np.flatnonzero(DATA.corridor)
+    nxt = DATA.transition[corridors].argmax(axis=-1)
+    assert DATA.corridor[nxt].all(), "a corridor move enters a wall"
+    junctions = [s + 1 for s in corridors if DATA.task_actions[s].sum() == 2]
+    assert junctions == [21, 25]
+    assert [s + 1 for s in follow_forward(DATA, 24, ACTION_NAMES.index("W"))] == [
+        25, 19, 13, 7, 1, 2, 3, 4, 5, 6, 12, 18, 24, 23, 22, 21, 27, 26,
+    ]  # fmt: skip
+    assert len(follow_forward(DATA, 24, ACTION_NAMES.index("E"))) == 20
+    # the dead end 15 only leads back to 21
+    assert np.flatnonzero(DATA.task_actions[14]).tolist() == [2]
+    assert DATA.transition[14, 2].argmax() == 20
+
+
+def test_tmaze_rewards_and_env() -> None:
+    left, right = tmaze_rewards()
+    assert left.sum() == right.sum() == 1.0
+    assert left[4, 1, 5] == 1.0 and right[52, 1, 53] == 1.0
+    env = multiple_tmaze(switch_trial=3)
+    assert env.start_distribution[24] == 1.0 and not env.terminal.any()
+    assert env.reward_for_phase(1)[52, 1, 53] == 1.0
+    assert env.state_labels[24] == "25"
+
+
+def _write(tmp_path: Path, mutate: object) -> Path:
+    raw = json.loads(data_path("RLwithReplay", "tmaze_mdp_derived.json").read_text())
+    mutate(raw)  # type: ignore[operator]
+    path = tmp_path / "maze.json"
+    path.write_text(json.dumps(raw))
+    return path
+
+
+def test_tmaze_bad_files(tmp_path: Path) -> None:
+    with pytest.raises(MDPValidationError, match="missing key"):
+        load_tmaze(_write(tmp_path, lambda d: d.pop("nS")))
+    with pytest.raises(MDPValidationError, match="out of range"):
+        load_tmaze(_write(tmp_path, lambda d: d["transitions_s_a_next_prob"].append([99, 1, 1, 1])))
+
+    def double(d: dict[str, list[list[int]]]) -> None:
+        d["transitions_s_a_next_prob"].append([1, 1, 1, 1])
+
+    with pytest.raises(MDPValidationError, match="sum to 2"):
+        load_tmaze(_write(tmp_path, double))
+    bad = tmp_path / "bad.json"
+    bad.write_text("{\n oops")
+    with pytest.raises(MDPValidationError, match="line 2"):
+        load_tmaze(bad)
+
+
+# --- building blocks of the kernel -------------------------------------------------------------
+
+
+def _queue(capacity: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return np.zeros(capacity, np.int64), np.zeros(capacity, np.int64), np.zeros(capacity)
+
+
+def test_priority_queue_rules() -> None:
+    s, a, p = _queue(3)
+    insert = common._pq_insert.py_func
+    n = 0
+    n = insert(s, a, p, n, 1, 0, 0.5, 0.001, False)
+    n = insert(s, a, p, n, 2, 0, 0.0005, 0.001, False)  # below epsilon: ignored
+    n = insert(s, a, p, n, 3, 1, 0.5, 0.001, False)  # tie: the newer pops first
+    n = insert(s, a, p, n, 4, 0, 0.9, 0.001, False)
+    assert n == 3 and list(zip(s, a, p, strict=True)) == [(1, 0, 0.5), (3, 1, 0.5), (4, 0, 0.9)]
+    n = insert(s, a, p, n, 5, 0, 2.0, 0.001, False)  # full: a new pair is rejected
+    assert n == 3 and 5 not in s
+    n = insert(s, a, p, n, 1, 0, 0.2, 0.001, False)  # lower than queued: kept as it was
+    assert p.tolist() == [0.5, 0.5, 0.9]
+    n = insert(s, a, p, n, 1, 0, 1.5, 0.001, False)  # higher: replaced, moved to the top
+    assert s.tolist() == [3, 4, 1] and p.tolist() == [0.5, 0.9, 1.5]
+    n = insert(s, a, p, n, 6, 2, 0.7, 0.001, True)  # eviction option drops the lowest
+    assert s.tolist() == [6, 4, 1] and n == 3
+
+
+def test_mf_replay_backward_pass_by_hand() -> None:
+    # chain 0 -> 1 -> 2 (reward on the last step), newest first; alpha = 0.5, gamma = 0.9
+    q = np.zeros((3, 1))
+    buf_s, buf_a = np.array([1, 0]), np.array([0, 0])
+    buf_r, buf_n = np.array([1.0, 0.0]), np.array([2, 1])
+    counts = np.zeros((3, 1), np.int64)
+    rng = np.random.default_rng(0)
+    passes = common._mf_replay.py_func(
+        q, buf_s, buf_a, buf_r, buf_n, 2, False, False, 0.5, 0.9, 1e-3, 0, 1, 10, counts, True, rng
+    )
+    # one fixed pass: Q(1) = 0.5; then Q(0) = 0.5 * 0.9 * 0.5 = 0.225 (backward propagates at once)
+    assert passes == 1 and q[:, 0].tolist() == [0.225, 0.5, 0.0]
+    assert counts[:, 0].tolist() == [1, 1, 0]
+    q[:] = 0.0
+    passes = common._mf_replay.py_func(
+        q, buf_s, buf_a, buf_r, buf_n, 2, False, False, 0.5, 0.9, 1e-3, 0, 0, 10_000, counts, False,
+        rng,
+    )  # fmt: skip
+    # to convergence: Q(1) -> 1, Q(0) -> 0.9; the last pass changed Q by less than epsilon
+    assert q[1, 0] == pytest.approx(1.0, abs=1e-3) and q[0, 0] == pytest.approx(0.9, abs=2e-3)
+    assert passes > 5
+
+
+def test_stop_rules_on_cancelling_changes() -> None:
+    # the same pair replayed with rewards 1 then 0 (alpha 0.5): each pass moves Q up by about
+    # 1/3 and back down; Q converges to 1/3 with net change 0.25 ** k in pass k, while the sum
+    # of |dQ| over a pass stays near 2/3 for ever
+    buf_s, buf_a = np.array([0, 0]), np.array([0, 0])
+    buf_r, buf_n = np.array([1.0, 0.0]), np.array([1, 1])
+    rng = np.random.default_rng(0)
+    counts = np.zeros((2, 1), np.int64)
+    passes = {}
+    for name, rule in common.MF_STOP.items():
+        q = np.zeros((2, 1))
+        passes[name] = common._mf_replay.py_func(
+            q, buf_s, buf_a, buf_r, buf_n, 2, False, False, 0.5, 0.9, 1e-3, rule, 0, 50, counts,
+            False, rng,
+        )  # fmt: skip
+    # 0.25 ** k <= 0.001 first at k = 5 (0.25 ** 5 = 0.00098)
+    assert passes == {"l1_table": 5, "signed_sum": 5, "abs_sum": -1}
+
+
+def test_mb_backup_and_predecessors_by_hand() -> None:
+    n_states, n_actions = 3, 2
+    model = np.zeros((n_states, n_actions, n_states))
+    model[0, 0, 1] = 0.75
+    model[0, 0, 2] = 0.25
+    model[1, 1, 2] = 1.0
+    counts = (model > 0).astype(float)
+    reward_sas = np.zeros_like(model)
+    reward_sas[0, 0, 2] = 1.0
+    q = np.array([[0.0, 0.0], [0.2, 0.4], [0.0, 0.0]])
+    backup = common._mb_backup.py_func
+    # Eq. 4, per-transition reward: 0.75 * (0 + 0.9 * 0.4) + 0.25 * (1 + 0.9 * 0)
+    assert backup(q, model, reward_sas, np.zeros((3, 2)), True, 0.9, 0, 0) == pytest.approx(0.52)
+    pq = _queue(4)
+    size = common._queue_predecessors.py_func(
+        2, 1.0, q, model, counts, reward_sas, np.zeros((3, 2)), *pq, 0, 0.9, 1e-3, False, False,
+        True, False, False, np.random.default_rng(0),
+    )  # fmt: skip
+    # predecessors of state 2: (0, 0) with error |0.52 - 0| and (1, 1) with |0 - 0.4|
+    assert size == 2 and pq[0].tolist()[:2] == [1, 0] and pq[2][:2] == pytest.approx([0.4, 0.52])
+
+
+def test_softmax_sample_inverse_cdf() -> None:
+    sample = common._softmax_sample.py_func
+    q = np.array([0.0, np.log(3.0), 5.0])
+    allowed = np.array([True, True, False])
+    # beta = 1: P = (1/4, 3/4, 0); u below 0.25 -> action 0, above -> action 1, never 2
+    assert sample(q, allowed, 1.0, 0.2) == 0
+    assert sample(q, allowed, 1.0, 0.3) == 1
+    assert sample(q, allowed, 1.0, 0.999999) == 1
+
+
+def test_parameters_are_validated() -> None:
+    with pytest.raises(ValueError, match="gamma"):
+        AgentParameters(alpha=0.1, gamma=1.0, beta=1, epsilon=1e-3, buffer_size=5)
+    with pytest.raises(ValueError, match="agents"):
+        TMazeConfig(agents=("mf-forward",))
+    with pytest.raises(ValueError, match="replay_states"):
+        TMazeConfig(replay_states=(99,))
+    with pytest.raises(ValueError, match="unknown agent"):
+        simulate(build_task(TMazeConfig()), "dyna", agent_parameters(TMazeConfig()),
+                 np.random.default_rng(0))  # fmt: skip
+
+
+# --- the simulation --------------------------------------------------------------------------------
+
+
+SMALL = TMazeConfig(trials_per_phase=12, pretrain_steps=2000)
+
+
+@pytest.mark.parametrize("agent", AGENTS)
+def test_compiled_kernel_equals_python_reference(agent: str) -> None:
+    task, params = build_task(SMALL), agent_parameters(SMALL)
+    fast = simulate(task, agent, params, np.random.default_rng(5), snapshot_trials=(2,))
+    slow = simulate(task, agent, params, np.random.default_rng(5), (2,), compiled=False)
+    for name in ("reward", "n_actions", "replay_iterations", "states", "q_final", "q_snapshots"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
+
+
+def test_trials_are_laps_and_rewards_follow_the_arm() -> None:
+    task, params = build_task(SMALL), agent_parameters(SMALL)
+    sim = simulate(task, "mb-prioritized-sweeping", params, np.random.default_rng(1))
+    assert sim.n_trials == 24
+    for trial in range(sim.n_trials):
+        path = sim.trajectory(trial)
+        assert path[0] == 24 and path[-1] == 24 and 24 not in path[1:-1]
+        went_left = path[1] == 18
+        rewarded = went_left if trial < 12 else not went_left
+        assert sim.reward[trial] == float(rewarded)
+        assert sim.n_actions[trial] in (18 + 2 * k for k in range(40)) or not went_left
+
+
+def test_same_seed_same_run_different_seed_differs() -> None:
+    task, params = build_task(SMALL), agent_parameters(SMALL)
+    a = simulate(task, "mf-shuffled", params, np.random.default_rng(3))
+    b = simulate(task, "mf-shuffled", params, np.random.default_rng(3))
+    c = simulate(task, "mf-shuffled", params, np.random.default_rng(4))
+    np.testing.assert_array_equal(a.q_final, b.q_final)
+    assert not np.array_equal(a.states, c.states)
+
+
+def test_reference_schedule_switches_at_step_2000() -> None:
+    config = dataclasses.replace(REFERENCE, total_steps=2600)
+    sim = simulate(build_task(config), "mf-backward", agent_parameters(config),
+                   np.random.default_rng(0))  # fmt: skip
+    steps_before = np.concatenate([[0], np.cumsum(sim.n_actions)])[:-1]
+    assert np.array_equal(sim.phase, (steps_before >= 2000).astype(int))
+    assert sim.n_actions.sum() >= 2600 and sim.n_actions[:-1].sum() < 2600
+    # replay happens on arrival in 23, so every lap has a replay phase
+    assert np.all(sim.replay_iterations > 0)
+
+
+def test_run_writes_the_tables(tmp_path: Path) -> None:
+    from neurorl.experiments.massi2022_tmaze import EXPERIMENT
+
+    config = dataclasses.replace(SMALL, n_individuals=3, individuals_per_unit=2)
+    results = run_experiment(EXPERIMENT, config, tmp_path / "run", seed=1, progress=False)
+    trials = results.table("trials")
+    assert set(trials["agent"]) == set(AGENTS)
+    assert len(trials) == 4 * 3 * 24 and trials["trial"].min() == 0
+    for column in ("agent", "individual", "trial", "reward", "n_actions", "replay_iterations"):
+        assert column in trials
+    assert (trials.loc[trials["agent"] == "mf-no-replay", "replay_iterations"] == 0).all()
+    assert sorted(p.name for p in results.figures_dir.glob("*.png")) == [
+        "fig1a_tmaze_q_gradient.png",
+        "fig1b_tmaze_learning.png",
+    ]
+    # regrouping individuals into units does not change the numbers
+    regrouped = dataclasses.replace(config, individuals_per_unit=3)
+    again = run_experiment(EXPERIMENT, regrouped, tmp_path / "again", seed=1, progress=False,
+                           make_figures=False).table("trials")  # fmt: skip
+    key = ["agent", "individual", "trial"]
+    assert (
+        trials.sort_values(key)
+        .reset_index(drop=True)
+        .equals(again.sort_values(key).reset_index(drop=True))
+    )
+
+
+@pytest.mark.slow
+def test_paper_findings_full_run(tmp_path: Path) -> None:
+    from neurorl.experiments.massi2022_tmaze import EXPERIMENT, claims
+
+    results = run_experiment(EXPERIMENT, TMazeConfig(), tmp_path / "full", seed=0,
+                             progress=False)  # fmt: skip
+    checked = claims(ResultsDir(results.path))
+    failed = [f"{c.claim}: {c.measured}" for c in checked if not c.holds]
+    assert len(checked) == 12 and not failed, failed
