@@ -27,6 +27,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
+from scipy import stats
 
 from neurorl.runner.results import ResultsDir
 
@@ -38,6 +39,12 @@ AGENT_LABELS = {
     "mf-backward": "MF backward replay",
     "mf-shuffled": "MF shuffled replay",
     "mb-prioritized-sweeping": "MB prioritized sweeping",
+}
+AGENT_SHORT = {
+    "mf-no-replay": "none",
+    "mf-backward": "backward",
+    "mf-shuffled": "shuffled",
+    "mb-prioritized-sweeping": "PS",
 }
 AGENT_COLOURS = {
     "mf-no-replay": "tab:grey",
@@ -305,3 +312,465 @@ def tmaze_claims(results: ResultsDir) -> list[ClaimDict]:
             "figure": fig,
         })  # fmt: skip
     return claims
+
+
+# --- experiment 2 --------------------------------------------------------------------------------
+
+WINDOWS = {
+    "titles": {"1-5": (0, 5), "20-25": (19, 25), "26-30": (25, 30), "45-50": (44, 50)},
+    "reference": {"1-5": (0, 5), "21-25": (20, 25), "26-30": (25, 30), "46-50": (45, 50)},
+}
+"""Fig. 5 trial windows (0-based half-open ranges) as the panel titles say, or as the reference
+files hold them (first and last five trials of each phase)."""
+
+HARDCODED_OPTIMAL_PATHS = {
+    "deterministic": (35, 28, 26, 1, 23, 10, 22),
+    "stochastic": (35, 33, 17, 16, 7, 9, 22),
+}
+"""The reference's optimal paths to state 22 (Fig. 3)."""
+
+
+def window_means(
+    trials: pd.DataFrame, world: str, window: tuple[int, int]
+) -> dict[str, FloatArray]:
+    """Each individual's mean number of actions in a trial window, per agent."""
+    lo, hi = window
+    table = trials[(trials["world"] == world) & (trials["trial"] >= lo) & (trials["trial"] < hi)]
+    means = table.groupby(["agent", "individual"])["n_actions"].mean()
+    return {a: means.loc[a].to_numpy(dtype=np.float64) for a in _agents(table)}
+
+
+def window_statistics(trials: pd.DataFrame, reading: str = "titles") -> pd.DataFrame:
+    """Fig. 5 statistics per world and trial window.
+
+    Each agent's median of the individual window means, the Kruskal-Wallis p across agents and
+    the pairwise two-sided Mann-Whitney U p-values (no multiple-comparison correction, as in
+    the paper).
+    """
+    rows = []
+    for world in sorted(set(trials["world"])):
+        for label, window in WINDOWS[reading].items():
+            means = window_means(trials, world, window)
+            agents = list(means)
+            kruskal_p = (
+                float(stats.kruskal(*means.values()).pvalue)
+                if len(agents) > 1 and any(np.ptp(v) > 0 for v in means.values())
+                else np.nan
+            )
+            for agent in agents:
+                row: dict[str, Any] = {
+                    "world": world,
+                    "window": label,
+                    "agent": agent,
+                    "median": float(np.median(means[agent])),
+                    "kruskal_p": kruskal_p,
+                }
+                for other in agents:
+                    if other != agent:
+                        row[f"p_vs_{other}"] = _mann_whitney(means[agent], means[other])
+                rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _mann_whitney(x: FloatArray, y: FloatArray, alternative: str = "two-sided") -> float:
+    if np.all(x == x[0]) and np.array_equal(np.unique(x), np.unique(y)):
+        return 1.0
+    return float(stats.mannwhitneyu(x, y, alternative=alternative).pvalue)
+
+
+def _log(values: FloatArray | pd.Series, base: str) -> FloatArray:
+    x = np.asarray(values, dtype=np.float64)
+    return np.asarray(np.log2(x) if base == "2" else np.log(x), dtype=np.float64)
+
+
+def figure_5(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) -> list[Path]:
+    """Fig. 5: quartiles of ln(actions) per trial, and the window violins with medians."""
+    base = str(config.get("log_base", "e"))
+    reading = str(config.get("window_reading", "titles"))
+    switch = int(config.get("switch_trial", 25))
+    paths = []
+    for world in sorted(set(trials["world"])):
+        table = trials[trials["world"] == world]
+        fig = plt.figure(figsize=(11, 7))
+        grid = fig.add_gridspec(2, 4, height_ratios=(1.3, 1))
+        top = fig.add_subplot(grid[0, :])
+        for agent in _agents(table):
+            q = (
+                table[table["agent"] == agent]
+                .groupby("trial")["n_actions"]
+                .quantile([0.25, 0.5, 0.75])
+                .unstack()
+            )
+            x = q.index.to_numpy() + 1
+            colour = AGENT_COLOURS[agent]
+            top.plot(x, _log(q[0.5], base), color=colour, label=AGENT_LABELS[agent])
+            top.fill_between(x, _log(q[0.25], base), _log(q[0.75], base), color=colour, alpha=0.15)
+        top.axvline(switch + 0.5, color="k", ls="--", lw=0.8)
+        top.set_xlabel("trial (the reward moves from 22 to 4 at the dashed line)")
+        top.set_ylabel(f"{'log2' if base == '2' else 'ln'}(# actions), quartiles")
+        top.legend(fontsize=8)
+        top.set_title(f"Fig. 5, {world} world: first, median and third quartile over individuals")
+        for k, (label, window) in enumerate(WINDOWS[reading].items()):
+            ax = fig.add_subplot(grid[1, k])
+            means = window_means(trials, world, window)
+            agents = list(means)
+            parts = ax.violinplot([_log(means[a], base) for a in agents], showmedians=True)
+            for body, agent in zip(list(cast(list[Any], parts["bodies"])), agents, strict=True):
+                body.set_color(AGENT_COLOURS[agent])
+            ax.set_xticks(range(1, len(agents) + 1), [AGENT_SHORT[a] for a in agents])
+            ax.set_title(f"trials {label}", fontsize=9)
+        fig.tight_layout()
+        path = results.figures_dir / f"fig5_learning_curves_{world}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def representative_individual(trials: pd.DataFrame, world: str, switch_trial: int = 25) -> int:
+    r"""The reference's representative individual of a world (Figs 3 and 6).
+
+    It minimises :math:`\sum_{agent}\sum_{t < 25} |n_{i,t} - \mathrm{median}_i(n_{i,t})|`, the
+    distance of its numbers of actions to the per-trial medians over individuals.
+    """
+    table = trials[(trials["world"] == world) & (trials["trial"] < switch_trial)]
+    medians = table.groupby(["agent", "trial"])["n_actions"].transform("median")
+    distance = (table["n_actions"] - medians).abs().groupby(table["individual"]).sum()
+    return int(cast(int, distance.idxmin()))
+
+
+def optimal_path(world: str, goal: int = 22, start: int = 35, gamma: float = 0.9) -> list[int]:
+    """Greedy path of Q* from ``start`` to ``goal``, following the most probable successor.
+
+    Q* comes from value iteration to machine precision on the true transitions, with the goal
+    terminal and the reward 1 on entering it (spec section 3.1).
+    """
+    from neurorl.robot import circular_maze
+    from neurorl.rules.planning import value_iteration
+
+    mdp = circular_maze(world, goal=goal)  # type: ignore[arg-type]
+    q_star, _ = value_iteration(
+        mdp.transition, mdp.reward, gamma, tol=1e-14, allowed=mdp.allowed_actions,
+        terminal=mdp.terminal,
+    )  # fmt: skip
+    q_star = np.where(mdp.allowed_actions, q_star, -np.inf)
+    path = [start]
+    while path[-1] != goal:
+        s = path[-1]
+        successor = int(np.argmax(mdp.transition[s, int(np.argmax(q_star[s]))]))
+        if successor in path:
+            raise RuntimeError(f"the greedy path of {world} loops at state {successor}: {path}")
+        path.append(successor)
+    return path
+
+
+def frechet_table(
+    trajectories: pd.DataFrame, trials: pd.DataFrame, config: dict[str, Any]
+) -> pd.DataFrame:
+    """Fréchet distance of each trajectory in trials 1-24 to the optimal path (Fig. 3).
+
+    A trajectory is the sequence of departure states of a trial (the goal excluded), as cell
+    centres in metres; the distance is the discrete Fréchet distance of ``similaritymeasures``.
+    """
+    import similaritymeasures
+
+    from neurorl.robot import circular_maze
+
+    centres = circular_maze("deterministic", goal=None).state_coords
+    assert centres is not None
+    population = str(config.get("frechet_population", "representative"))
+    hardcoded = str(config.get("optimal_path", "computed")) == "hardcoded"
+    rows = []
+    for world in sorted(set(trials["world"])):
+        best = list(HARDCODED_OPTIMAL_PATHS[world]) if hardcoded else optimal_path(world)
+        best_xy = centres[best[:-1]]
+        table = trajectories[(trajectories["world"] == world) & (trajectories["trial"] < 24)]
+        if population == "representative":
+            table = table[table["individual"] == representative_individual(trials, world)]
+        for (agent, individual, trial), group in table.groupby(["agent", "individual", "trial"]):
+            states = group.sort_values("step")["state"].to_numpy()[:-1]
+            rows.append({
+                "world": world, "agent": agent, "individual": individual, "trial": trial,
+                "frechet": float(similaritymeasures.frechet_dist(centres[states], best_xy)),
+            })  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def frechet_tests(distances: pd.DataFrame) -> pd.DataFrame:
+    """Kruskal-Wallis H-test, deterministic against stochastic world, per agent (Fig. 3)."""
+    rows = []
+    for agent in _agents(distances):
+        d = distances[distances["agent"] == agent]
+        det = d.loc[d["world"] == "deterministic", "frechet"].to_numpy()
+        sto = d.loc[d["world"] == "stochastic", "frechet"].to_numpy()
+        if len(det) and len(sto):
+            same = np.ptp(np.concatenate([det, sto])) == 0
+            p = 1.0 if same else float(stats.kruskal(det, sto).pvalue)
+            rows.append({"agent": agent, "mean_deterministic": det.mean(),
+                         "mean_stochastic": sto.mean(), "kruskal_p": p})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def figure_3(results: ResultsDir, distances: pd.DataFrame) -> Path:
+    """Fig. 3: violins of the Fréchet distances per agent, both worlds."""
+    worlds = sorted(set(distances["world"]))
+    fig, axes = plt.subplots(1, len(worlds), figsize=(5 * len(worlds), 4), sharey=True,
+                             squeeze=False)  # fmt: skip
+    for ax, world in zip(axes[0], worlds, strict=True):
+        d = distances[distances["world"] == world]
+        agents = _agents(d)
+        data = [d.loc[d["agent"] == a, "frechet"].to_numpy() for a in agents]
+        ax.violinplot(data, showmeans=True)
+        for k, values in enumerate(data, start=1):
+            ax.errorbar(k, values.mean(), yerr=values.std(), color="k", capsize=3)
+        ax.set_xticks(range(1, len(agents) + 1), [AGENT_SHORT[a] for a in agents])
+        ax.set_title(f"{world}")
+        ax.set_ylabel("Fréchet distance to the optimal path (m)")
+    fig.suptitle("Fig. 3: trajectories of trials 1-24 against the greedy optimal path")
+    fig.tight_layout()
+    path = results.figures_dir / "fig3_frechet.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _circular_background() -> tuple[FloatArray, Any]:
+    from neurorl.robot import circular_maze, circular_maze_map
+
+    centres = circular_maze("deterministic", goal=None).state_coords
+    assert centres is not None
+    return centres, circular_maze_map()
+
+
+def figure_6(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) -> list[Path]:
+    """Fig. 6: max_a Q / max Q on the Voronoi cells after trials 1, 2, 25 and 26, per agent.
+
+    Over each map: the trial's trajectory (dashed) and the states updated in its replay phase
+    (dots sized by their number of updates).
+    """
+    from neurorl.robot.drawing import draw_state_path, draw_voronoi_map
+
+    q_values = results.table("q_values")
+    trajectories = results.table("trajectories")
+    replayed = results.table("replayed")
+    centres, occupancy = _circular_background()
+    goals = tuple(config.get("goals", (22, 4)))
+    switch = int(config.get("switch_trial", 25))
+    paths = []
+    for world in sorted(set(trials["world"])):
+        who = representative_individual(trials, world, switch)
+        agents = _agents(trials[trials["world"] == world])
+        shown = sorted(set(q_values["trial"]))
+        fig, axes = plt.subplots(len(agents), len(shown), figsize=(3 * len(shown), 3 * len(agents)),
+                                 squeeze=False)  # fmt: skip
+        for i, agent in enumerate(agents):
+            for j, trial in enumerate(shown):
+                ax = axes[i][j]
+                key = (q_values["world"] == world) & (q_values["agent"] == agent)
+                rows = q_values[
+                    key & (q_values["individual"] == who) & (q_values["trial"] == trial)
+                ]
+                values = rows.sort_values("state")["max_q"].to_numpy()
+                top = values.max()
+                draw_voronoi_map(ax, centres, values / (top if top > 0 else 1.0),
+                                 occupancy_map=occupancy, vmin=0.0, vmax=1.0,
+                                 markers={35: "lime", goals[int(trial >= switch)]: "red"})  # fmt: skip
+                t = trajectories
+                path = t[(t["world"] == world) & (t["agent"] == agent) & (t["individual"] == who)
+                         & (t["trial"] == trial)].sort_values("step")["state"]  # fmt: skip
+                draw_state_path(ax, centres, path.to_numpy())
+                r = replayed
+                rep = r[(r["world"] == world) & (r["agent"] == agent) & (r["individual"] == who)
+                        & (r["trial"] == trial)].groupby("state")["updates"].sum()  # fmt: skip
+                if len(rep):
+                    xy = centres[rep.index.to_numpy()]
+                    ax.scatter(xy[:, 0], xy[:, 1], s=4 + 30 * rep / rep.max(), color="magenta",
+                               alpha=0.7, zorder=3)  # fmt: skip
+                ax.set_xticks([])
+                ax.set_yticks([])
+                if i == 0:
+                    ax.set_title(f"after trial {trial + 1}", fontsize=9)
+                if j == 0:
+                    ax.set_ylabel(AGENT_LABELS[agent], fontsize=8)
+        fig.suptitle(f"Fig. 6, {world} world, individual {who}: max_a Q / max Q")
+        fig.tight_layout()
+        out = results.figures_dir / f"fig6_q_propagation_{world}.png"
+        fig.savefig(out, dpi=100)
+        plt.close(fig)
+        paths.append(out)
+    return paths
+
+
+def figure_2a_10(results: ResultsDir) -> list[Path]:
+    """Fig. 2A (the 36 cells, start and goals) and Fig. 10A (Eq. 5 entropy per state)."""
+    from neurorl.robot import circular_maze
+    from neurorl.robot.drawing import draw_voronoi_map
+
+    centres, occupancy = _circular_background()
+    fig, ax = plt.subplots(figsize=(5, 5))
+    draw_voronoi_map(ax, centres, None, occupancy_map=occupancy, state_labels=True,
+                     markers={35: "lime", 22: "red", 4: "orange"})  # fmt: skip
+    ax.set_title("Fig. 2A: 36 states; start 35 (green), goals 22 then 4")
+    fig.tight_layout()
+    fig2 = results.figures_dir / "fig2a_circular_maze.png"
+    fig.savefig(fig2, dpi=110)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.5))
+    for ax, world in zip(axes, ("stochastic", "deterministic"), strict=True):
+        entropy = circular_maze(world, goal=None).entropy  # type: ignore[arg-type]
+        draw_voronoi_map(ax, centres, entropy, occupancy_map=occupancy, vmin=0.0, vmax=2.0,
+                         cmap="magma", colorbar_label="H_env(s) (bits)")  # fmt: skip
+        ax.set_title(f"Fig. 10A: Eq. 5 entropy, {world} world (max {entropy.max():.2f} bits)")
+    fig.tight_layout()
+    fig10 = results.figures_dir / "fig10a_entropy.png"
+    fig.savefig(fig10, dpi=110)
+    plt.close(fig)
+    return [fig2, fig10]
+
+
+def circular_figures(results: ResultsDir) -> list[Path]:
+    """All figures of experiment 2 from the saved tables."""
+    config = _config(results)
+    trials = results.table("trials")
+    paths = figure_5(results, trials, config)
+    stats_table = window_statistics(trials, str(config.get("window_reading", "titles")))
+    stats_table.to_csv(results.figures_dir / "fig5_window_statistics.csv", index=False)
+    if len(set(trials["world"])) == 2:
+        distances = frechet_table(results.table("trajectories"), trials, config)
+        frechet_tests(distances).to_csv(results.figures_dir / "fig3_kruskal.csv", index=False)
+        paths.append(figure_3(results, distances))
+    paths += figure_6(results, trials, config)
+    paths += figure_2a_10(results)
+    return paths
+
+
+def _medians_text(stats_table: pd.DataFrame, world: str, window: str) -> str:
+    rows = stats_table[(stats_table["world"] == world) & (stats_table["window"] == window)]
+    return ", ".join(f"{r['agent']} {float(r['median']):.1f}" for r in rows.to_dict("records"))
+
+
+def circular_claims(results: ResultsDir) -> list[ClaimDict]:
+    """Section 3.2 findings checked on the saved tables (medians of individual window means)."""
+    config = _config(results)
+    trials = results.table("trials")
+    reading = str(config.get("window_reading", "titles"))
+    table = window_statistics(trials, reading)
+    fig = "fig5_learning_curves_{}.png"
+    claims: list[ClaimDict] = []
+    replays = ("mf-backward", "mf-shuffled", "mb-prioritized-sweeping")
+    for world in sorted(set(trials["world"])):
+        for label in ("1-5", "26-30"):
+            means = window_means(trials, world, WINDOWS[reading][label])
+            if "mf-no-replay" not in means:
+                continue
+            p = {a: _mann_whitney(means[a], means["mf-no-replay"], "less")
+                 for a in replays if a in means}  # fmt: skip
+            claims.append({
+                "claim": f"{world} world, trials {label}: every replay agent learns a short path "
+                "faster than MF no replay (Fig. 5)",
+                "measured": f"medians of individual means: {_medians_text(table, world, label)}; "
+                "one-sided Mann-Whitney p vs no replay: "
+                + ", ".join(f"{a} {v:.2g}" for a, v in p.items()),
+                "holds": bool(p) and all(v < 0.05 for v in p.values()),
+                "figure": fig.format(world),
+            })  # fmt: skip
+    if "stochastic" in set(trials["world"]):
+        means = window_means(trials, "stochastic", WINDOWS[reading]["26-30"])
+        ps = "mb-prioritized-sweeping"
+        if ps in means:
+            others = [a for a in means if a != ps]
+            p = {a: _mann_whitney(means[ps], means[a], "less") for a in others}
+            claims.append({
+                "claim": "stochastic world, trials 26-30: MB prioritized sweeping adapts fastest "
+                "after the reward moves (Fig. 5B)",
+                "measured": f"medians: {_medians_text(table, 'stochastic', '26-30')}; one-sided "
+                "p of PS < other: " + ", ".join(f"{a} {v:.2g}" for a, v in p.items()),
+                "holds": all(np.median(means[ps]) < np.median(means[a]) for a in others)
+                and all(p[a] < 0.05 for a in others if a != "mf-no-replay"),
+                "figure": fig.format("stochastic"),
+            })  # fmt: skip
+    for world in sorted(set(trials["world"])):
+        for label in WINDOWS[reading]:
+            claims.append({
+                "claim": f"{world} world, trials {label}: window medians (for comparison with "
+                "the published per-trial numbers)",
+                "measured": _medians_text(table, world, label),
+                "holds": None,
+                "figure": fig.format(world),
+            })  # fmt: skip
+    if len(set(trials["world"])) == 2:
+        tests = frechet_tests(frechet_table(results.table("trajectories"), trials, config))
+        for row in tests.to_dict("records"):
+            det, sto, p_kw = (float(row[k]) for k in ("mean_deterministic", "mean_stochastic",
+                                                      "kruskal_p"))  # fmt: skip
+            claims.append({
+                "claim": f"{AGENT_LABELS[str(row['agent'])]}: trajectories are more dispersed in "
+                "the stochastic world (Fig. 3, Kruskal-Wallis)",
+                "measured": f"mean Fréchet distance {det:.3f} m (deterministic) vs {sto:.3f} m "
+                f"(stochastic), p = {p_kw:.2g}",
+                "holds": bool(p_kw < 0.05 and sto > det),
+                "figure": "fig3_frechet.png",
+            })  # fmt: skip
+    return claims
+
+
+# --- the alpha sweep ---------------------------------------------------------------------------
+
+
+def alpha_criterion(sweep: pd.DataFrame) -> pd.DataFrame:
+    r"""Eq. 6: :math:`\overline{action}_{det}(\alpha) + \overline{action}_{stoch}(\alpha)`.
+
+    ``action(alpha)`` is the mean number of actions over all trials, individuals and agents.
+    """
+    per_world = sweep.groupby(["alpha", "world"])["mean_actions"].mean().unstack("world")
+    per_world["criterion"] = per_world.sum(axis=1)
+    return per_world.reset_index()
+
+
+def _best_alpha(criterion: pd.DataFrame) -> float:
+    alphas = criterion["alpha"].to_numpy(dtype=np.float64)
+    return float(alphas[int(np.argmin(criterion["criterion"].to_numpy(dtype=np.float64)))])
+
+
+def alpha_sweep_figures(results: ResultsDir) -> list[Path]:
+    """Fig. 4A (mean actions per agent against alpha) and 4B (the Eq. 6 criterion)."""
+    sweep = results.table("alpha_sweep")
+    criterion = alpha_criterion(sweep)
+    best = _best_alpha(criterion)
+    worlds = sorted(set(sweep["world"]))
+    fig, axes = plt.subplots(1, len(worlds) + 1, figsize=(5 * (len(worlds) + 1), 4), squeeze=False)
+    for ax, world in zip(axes[0], worlds, strict=False):
+        for agent in _agents(sweep):
+            d = sweep[(sweep["world"] == world) & (sweep["agent"] == agent)]
+            m = d.groupby("alpha")["mean_actions"].mean()
+            ax.plot(m.index, m, "o-", color=AGENT_COLOURS[agent], label=AGENT_LABELS[agent])
+        ax.set_xlabel("alpha")
+        ax.set_ylabel("mean # actions per trial")
+        ax.set_title(f"Fig. 4A, {world} world")
+    axes[0][0].legend(fontsize=8)
+    ax = axes[0][-1]
+    ax.plot(criterion["alpha"], criterion["criterion"], "ko-")
+    ax.axvline(best, color="r", ls="--", label=f"alpha_best = {best:.1f}")
+    ax.set_xlabel("alpha")
+    ax.set_ylabel("action_det + action_stoch (Eq. 6)")
+    ax.set_title("Fig. 4B")
+    ax.legend()
+    fig.tight_layout()
+    path = results.figures_dir / "fig4_alpha_sweep.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+def alpha_sweep_claims(results: ResultsDir) -> list[ClaimDict]:
+    """Eq. 6 selects alpha = 0.8 (Table 2)."""
+    criterion = alpha_criterion(results.table("alpha_sweep"))
+    best = _best_alpha(criterion)
+    values = ", ".join(f"{a:.1f}: {c:.1f}" for a, c in zip(criterion["alpha"],
+                                                          criterion["criterion"], strict=True))  # fmt: skip
+    return [{
+        "claim": "Eq. 6 selects alpha = 0.8 (Fig. 4B, Table 2)",
+        "measured": f"alpha_best = {best:.1f}; criterion per alpha: {values}",
+        "holds": bool(abs(best - 0.8) <= 0.1 + 1e-9),
+        "figure": "fig4_alpha_sweep.png",
+    }]  # fmt: skip
