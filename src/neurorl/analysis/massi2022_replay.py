@@ -316,12 +316,36 @@ def tmaze_claims(results: ResultsDir) -> list[ClaimDict]:
 
 # --- experiment 2 --------------------------------------------------------------------------------
 
-WINDOWS = {
-    "titles": {"1-5": (0, 5), "20-25": (19, 25), "26-30": (25, 30), "45-50": (44, 50)},
-    "reference": {"1-5": (0, 5), "21-25": (20, 25), "26-30": (25, 30), "46-50": (45, 50)},
-}
-"""Fig. 5 trial windows (0-based half-open ranges) as the panel titles say, or as the reference
-files hold them (first and last five trials of each phase)."""
+
+def trial_windows(
+    reading: str = "titles", switch_trial: int = 25, n_trials: int = 50
+) -> dict[str, tuple[int, int]]:
+    """Fig. 5 trial windows: label (1-based trials) -> 0-based half-open range.
+
+    ``titles``: the first 5 trials, the last 6 before the switch, the first 5 after it and the
+    last 6 (1-5, 20-25, 26-30, 45-50 for the paper's 50 trials), as the panel titles say;
+    ``reference``: the first and last 5 trials of each phase, as the reference's saved files
+    are read (1-5, 21-25, 26-30, 46-50).
+    """
+    if reading not in ("titles", "reference"):
+        raise ValueError(f"window reading must be 'titles' or 'reference', got {reading!r}")
+    tail = 6 if reading == "titles" else 5
+    ranges = [
+        (0, 5),
+        (switch_trial - tail, switch_trial),
+        (switch_trial, switch_trial + 5),
+        (n_trials - tail, n_trials),
+    ]
+    return {f"{lo + 1}-{hi}": (max(lo, 0), hi) for lo, hi in ranges}
+
+
+def _windows(config: dict[str, Any]) -> dict[str, tuple[int, int]]:
+    return trial_windows(
+        str(config.get("window_reading", "titles")),
+        int(config.get("switch_trial", 25)),
+        int(config.get("n_trials", 50)),
+    )
+
 
 HARDCODED_OPTIMAL_PATHS = {
     "deterministic": (35, 28, 26, 1, 23, 10, 22),
@@ -340,7 +364,9 @@ def window_means(
     return {a: means.loc[a].to_numpy(dtype=np.float64) for a in _agents(table)}
 
 
-def window_statistics(trials: pd.DataFrame, reading: str = "titles") -> pd.DataFrame:
+def window_statistics(
+    trials: pd.DataFrame, windows: dict[str, tuple[int, int]] | None = None
+) -> pd.DataFrame:
     """Fig. 5 statistics per world and trial window.
 
     Each agent's median of the individual window means, the Kruskal-Wallis p across agents and
@@ -349,7 +375,7 @@ def window_statistics(trials: pd.DataFrame, reading: str = "titles") -> pd.DataF
     """
     rows = []
     for world in sorted(set(trials["world"])):
-        for label, window in WINDOWS[reading].items():
+        for label, window in (windows or trial_windows()).items():
             means = window_means(trials, world, window)
             agents = list(means)
             kruskal_p = (
@@ -386,7 +412,6 @@ def _log(values: FloatArray | pd.Series, base: str) -> FloatArray:
 def figure_5(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) -> list[Path]:
     """Fig. 5: quartiles of ln(actions) per trial, and the window violins with medians."""
     base = str(config.get("log_base", "e"))
-    reading = str(config.get("window_reading", "titles"))
     switch = int(config.get("switch_trial", 25))
     paths = []
     for world in sorted(set(trials["world"])):
@@ -410,7 +435,7 @@ def figure_5(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) 
         top.set_ylabel(f"{'log2' if base == '2' else 'ln'}(# actions), quartiles")
         top.legend(fontsize=8)
         top.set_title(f"Fig. 5, {world} world: first, median and third quartile over individuals")
-        for k, (label, window) in enumerate(WINDOWS[reading].items()):
+        for k, (label, window) in enumerate(_windows(config).items()):
             ax = fig.add_subplot(grid[1, k])
             means = window_means(trials, world, window)
             agents = list(means)
@@ -633,7 +658,7 @@ def circular_figures(results: ResultsDir) -> list[Path]:
     config = _config(results)
     trials = results.table("trials")
     paths = figure_5(results, trials, config)
-    stats_table = window_statistics(trials, str(config.get("window_reading", "titles")))
+    stats_table = window_statistics(trials, _windows(config))
     stats_table.to_csv(results.figures_dir / "fig5_window_statistics.csv", index=False)
     if len(set(trials["world"])) == 2:
         distances = frechet_table(results.table("trajectories"), trials, config)
@@ -653,14 +678,15 @@ def circular_claims(results: ResultsDir) -> list[ClaimDict]:
     """Section 3.2 findings checked on the saved tables (medians of individual window means)."""
     config = _config(results)
     trials = results.table("trials")
-    reading = str(config.get("window_reading", "titles"))
-    table = window_statistics(trials, reading)
+    windows = _windows(config)
+    start, _, after, _ = windows
+    table = window_statistics(trials, windows)
     fig = "fig5_learning_curves_{}.png"
     claims: list[ClaimDict] = []
     replays = ("mf-backward", "mf-shuffled", "mb-prioritized-sweeping")
     for world in sorted(set(trials["world"])):
-        for label in ("1-5", "26-30"):
-            means = window_means(trials, world, WINDOWS[reading][label])
+        for label in (start, after):
+            means = window_means(trials, world, windows[label])
             if "mf-no-replay" not in means:
                 continue
             p = {a: _mann_whitney(means[a], means["mf-no-replay"], "less")
@@ -675,22 +701,22 @@ def circular_claims(results: ResultsDir) -> list[ClaimDict]:
                 "figure": fig.format(world),
             })  # fmt: skip
     if "stochastic" in set(trials["world"]):
-        means = window_means(trials, "stochastic", WINDOWS[reading]["26-30"])
+        means = window_means(trials, "stochastic", windows[after])
         ps = "mb-prioritized-sweeping"
         if ps in means:
             others = [a for a in means if a != ps]
             p = {a: _mann_whitney(means[ps], means[a], "less") for a in others}
             claims.append({
-                "claim": "stochastic world, trials 26-30: MB prioritized sweeping adapts fastest "
-                "after the reward moves (Fig. 5B)",
-                "measured": f"medians: {_medians_text(table, 'stochastic', '26-30')}; one-sided "
+                "claim": f"stochastic world, trials {after}: MB prioritized sweeping adapts "
+                "fastest after the reward moves (Fig. 5B)",
+                "measured": f"medians: {_medians_text(table, 'stochastic', after)}; one-sided "
                 "p of PS < other: " + ", ".join(f"{a} {v:.2g}" for a, v in p.items()),
                 "holds": all(np.median(means[ps]) < np.median(means[a]) for a in others)
                 and all(p[a] < 0.05 for a in others if a != "mf-no-replay"),
                 "figure": fig.format("stochastic"),
             })  # fmt: skip
     for world in sorted(set(trials["world"])):
-        for label in WINDOWS[reading]:
+        for label in windows:
             claims.append({
                 "claim": f"{world} world, trials {label}: window medians (for comparison with "
                 "the published per-trial numbers)",
