@@ -215,7 +215,7 @@ def test_frechet_distance_of_identical_paths_is_zero() -> None:
 
     path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
     assert similaritymeasures.frechet_dist(path, path) == 0.0
-    assert similaritymeasures.frechet_dist(path, path + [0.0, 0.5]) == pytest.approx(0.5)
+    assert similaritymeasures.frechet_dist(path, path + np.array([0.0, 0.5])) == pytest.approx(0.5)
 
 
 def test_alpha_criterion_eq6() -> None:
