@@ -605,6 +605,7 @@ def figure_6(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) 
                 top = values.max()
                 draw_voronoi_map(ax, centres, values / (top if top > 0 else 1.0),
                                  occupancy_map=occupancy, vmin=0.0, vmax=1.0,
+                                 resolution=VORONOI_RESOLUTION,
                                  markers={35: "lime", goals[int(trial >= switch)]: "red"})  # fmt: skip
                 t = trajectories
                 path = t[(t["world"] == world) & (t["agent"] == agent) & (t["individual"] == who)
@@ -680,10 +681,26 @@ def _medians_text(stats_table: pd.DataFrame, world: str, window: str) -> str:
     return ", ".join(f"{r['agent']} {float(r['median']):.1f}" for r in rows.to_dict("records"))
 
 
+VORONOI_RESOLUTION = 0.02
+"""Raster step (m) of the small Voronoi maps of Fig. 6 (the arena is 2.6 m wide)."""
+
+MIN_INDIVIDUALS_FOR_TESTS = 50
+"""Below this many individuals per agent the significance claims are reported as undecided."""
+
+
+def _decided(verdict: bool, n_individuals: int) -> bool | None:
+    return verdict if n_individuals >= MIN_INDIVIDUALS_FOR_TESTS else None
+
+
 def circular_claims(results: ResultsDir) -> list[ClaimDict]:
-    """Section 3.2 findings checked on the saved tables (medians of individual window means)."""
+    """Section 3.2 findings checked on the saved tables (medians of individual window means).
+
+    With fewer than :data:`MIN_INDIVIDUALS_FOR_TESTS` individuals (``--quick``) the tests are
+    still computed and shown, but the verdicts are "undecided".
+    """
     config = _config(results)
     trials = results.table("trials")
+    n_ind = int(trials.groupby(["world", "agent"])["individual"].nunique().min())
     windows = _windows(config)
     start, _, after, _ = windows
     table = window_statistics(trials, windows)
@@ -703,7 +720,7 @@ def circular_claims(results: ResultsDir) -> list[ClaimDict]:
                     "short path faster than MF no replay (Fig. 5)",
                     "measured": f"median of individual means {np.median(means[agent]):.1f} vs "
                     f"{np.median(base):.1f}; one-sided Mann-Whitney p = {p:.2g}",
-                    "holds": bool(p < 0.05),
+                    "holds": _decided(bool(p < 0.05), n_ind),
                     "figure": fig.format(world),
                 })  # fmt: skip
     if "stochastic" in set(trials["world"]):
@@ -717,8 +734,11 @@ def circular_claims(results: ResultsDir) -> list[ClaimDict]:
                 "fastest after the reward moves (Fig. 5B)",
                 "measured": f"medians: {_medians_text(table, 'stochastic', after)}; one-sided "
                 "p of PS < other: " + ", ".join(f"{a} {v:.2g}" for a, v in p_ps.items()),
-                "holds": all(np.median(means[ps]) < np.median(means[a]) for a in others)
-                and all(p_ps[a] < 0.05 for a in others),
+                "holds": _decided(
+                    all(np.median(means[ps]) < np.median(means[a]) for a in others)
+                    and all(p_ps[a] < 0.05 for a in others),
+                    n_ind,
+                ),
                 "figure": fig.format("stochastic"),
             })  # fmt: skip
     for world in sorted(set(trials["world"])):
@@ -742,7 +762,7 @@ def circular_claims(results: ResultsDir) -> list[ClaimDict]:
                 "measured": f"mean Fréchet distance {det:.3f} m (deterministic) vs {sto:.3f} m "
                 f"(stochastic), p = {p_kw:.2g}; "
                 + ("larger" if sto > det else "smaller") + " in the stochastic world",
-                "holds": bool(p_kw < 0.05),
+                "holds": _decided(bool(p_kw < 0.05), n_ind),
                 "figure": "fig3_frechet.png",
             })  # fmt: skip
     return claims
@@ -798,13 +818,15 @@ def alpha_sweep_figures(results: ResultsDir) -> list[Path]:
 
 def alpha_sweep_claims(results: ResultsDir) -> list[ClaimDict]:
     """Eq. 6 selects alpha = 0.8 (Table 2)."""
-    criterion = alpha_criterion(results.table("alpha_sweep"))
+    sweep = results.table("alpha_sweep")
+    criterion = alpha_criterion(sweep)
     best = _best_alpha(criterion)
+    n_ind = int(sweep.groupby(["alpha", "world", "agent"])["individual"].nunique().min())
     values = ", ".join(f"{a:.1f}: {c:.1f}" for a, c in zip(criterion["alpha"],
                                                           criterion["criterion"], strict=True))  # fmt: skip
     return [{
         "claim": "Eq. 6 selects alpha = 0.8 (Fig. 4B, Table 2)",
         "measured": f"alpha_best = {best:.1f}; criterion per alpha: {values}",
-        "holds": bool(abs(best - 0.8) <= 0.1 + 1e-9),
+        "holds": _decided(bool(abs(best - 0.8) <= 0.1 + 1e-9), n_ind),
         "figure": "fig4_alpha_sweep.png",
     }]  # fmt: skip
