@@ -33,8 +33,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from neurorl.models import Estimate, Prior, RewardKind, WorldModel
+from neurorl.models import Estimate, Prior, RewardKind, WindowMode, WorldModel
 from neurorl.replay import (
+    NO_REPLAY,
     BackwardReplay,
     DynaPlanning,
     EpisodicMemory,
@@ -148,6 +149,8 @@ class ModelBasedConfig:
     """Apply one Eq. 4 backup of (s, a) after each real step (E1/E2: yes; E3: no)."""
     model_window: int | None = None
     """Outcomes kept per pair (E3 T_tw: 30); ``None`` keeps all."""
+    model_window_mode: WindowMode = "exact"
+    """``exact`` per-pair window (paper) or ``reference`` (the E3 reference's windows, X30)."""
     model_estimate: Estimate = "counts"
     """``counts`` (Eq. 3) or ``running`` (the E1/E2 running frequency)."""
     model_prior: Prior = "zero"
@@ -204,6 +207,16 @@ class ModelBasedConfig:
             raise ValueError(
                 f"ModelBasedConfig.model_window must be >= 1 or None, got {self.model_window}"
             )
+        if (
+            self.planner == "prioritized_sweeping"
+            and self.queue_capacity is None
+            and self.cycle_length is None
+        ):
+            raise ValueError(
+                "ModelBasedConfig: an unbounded queue needs cycle_length (E1 reference: 54)"
+            )
+        if self.model_window_mode == "reference" and self.model_window is None:
+            raise ValueError("ModelBasedConfig: model_window_mode='reference' needs model_window")
         if isinstance(self.predecessor_threshold, str) and self.predecessor_threshold not in (
             "seen",
             "1/n_states",
@@ -272,6 +285,8 @@ class _ReplayAgentBase:
     def act(self, state: int) -> int:
         """Sample an action from Eq. 2 with one uniform draw (inverse CDF)."""
         row, allowed = self.values.rows[state], self.values.allowed_index[state]
+        if not allowed:
+            raise ValueError(f"{type(self).__name__}.act: state {state} has no allowed action")
         best = max([row[a] for a in allowed])
         weights = [math.exp(self.beta * (row[a] - best)) for a in allowed]
         threshold = self.rng.random() * math.fsum(weights)
@@ -290,7 +305,7 @@ class _ReplayAgentBase:
     def replay_phase(self, budget: int | None = None) -> ReplayCost:
         """Run one phase with the configured stop criterion, within ``min(budget, config)``."""
         if self.strategy is None:
-            return ReplayCost(0, 0, 0.0, "none")
+            return NO_REPLAY
         limits = [b for b in (budget, self.budget) if b is not None]
         cost = self.strategy.replay(
             self.values, self.rng, self._make_stop(), min(limits, default=None)
@@ -301,6 +316,15 @@ class _ReplayAgentBase:
 
     def _make_stop(self) -> StopCriterion:
         raise NotImplementedError
+
+    def _check(self, state: int, action: int, next_state: int) -> tuple[int, int, int]:
+        s, a, s2 = int(state), int(action), int(next_state)
+        if not (0 <= s < self.n_states and 0 <= s2 < self.n_states and 0 <= a < self.n_actions):
+            raise ValueError(
+                f"{type(self).__name__}.observe: transition ({state}, {action}, {next_state}) lies "
+                f"outside {self.n_states} states x {self.n_actions} actions"
+            )
+        return s, a, s2
 
     def observe(
         self, state: int, action: int, reward: float, next_state: int, terminal: bool = False
@@ -408,10 +432,9 @@ class QReplayAgent(_ReplayAgentBase):
         self, state: int, action: int, reward: float, next_state: int, terminal: bool = False
     ) -> float:
         """Eq. 1 online, then store the transition (and update the Dyna model)."""
-        transition = Transition(
-            int(state), int(action), float(reward), int(next_state), bool(terminal)
-        )
-        s, a, r, s2, done = transition
+        s, a, s2 = self._check(state, action, next_state)
+        transition = Transition(s, a, float(reward), s2, bool(terminal))
+        r, done = transition.reward, transition.done
         cfg, values = self.config, self.values
         old = values.rows[s][a]
         target = r if done else r + cfg.gamma * values.v[s2]
@@ -457,6 +480,7 @@ class ModelBasedAgent(_ReplayAgentBase):
             config.model_estimate,
             config.model_prior,
             config.reward_model,
+            config.model_window_mode,
         )
         self.strategy: ReplayStrategy | None
         if config.planner == "prioritized_sweeping":
@@ -486,7 +510,7 @@ class ModelBasedAgent(_ReplayAgentBase):
         self, state: int, action: int, reward: float, next_state: int, terminal: bool = False
     ) -> float:
         """Update the model, maybe back up (s, a) online, and inform the planner."""
-        s, a, s2 = int(state), int(action), int(next_state)
+        s, a, s2 = self._check(state, action, next_state)
         self.model.observe(s, a, float(reward), s2, bool(terminal))
         values = self.values
         if terminal and not values.zero_value[s2]:
@@ -526,6 +550,7 @@ class DynaQConfig:
     def __post_init__(self) -> None:
         if self.planning_steps < 0:
             raise ValueError(f"DynaQConfig.planning_steps must be >= 0, got {self.planning_steps}")
+        self.as_replay_config()  # validates alpha, gamma, beta and the model window
 
     def as_replay_config(self) -> QReplayConfig:
         """The equivalent :class:`QReplayConfig` (validates the shared fields)."""

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from neurorl.models.reward import RewardKind, RewardModel, make_reward_model
-from neurorl.models.transition import Estimate, Prior, TransitionModel, check_index
+from neurorl.models.transition import Estimate, Prior, TransitionModel, WindowMode, check_index
 
 FloatArray = NDArray[np.float64]
 
@@ -33,6 +33,7 @@ class WorldModel:
         estimate: ``"counts"`` or ``"running"``.
         prior: ``"zero"`` or ``"uniform"`` for unvisited pairs.
         reward: reward model name, see :func:`neurorl.models.reward.make_reward_model`.
+        window_mode: ``"exact"`` or ``"reference"`` (E3 reference window, X30).
 
     Attributes:
         transitions: the :class:`TransitionModel`.
@@ -54,10 +55,13 @@ class WorldModel:
         estimate: Estimate = "counts",
         prior: Prior = "zero",
         reward: RewardKind = "last_per_transition",
+        window_mode: WindowMode = "exact",
     ) -> None:
         self.n_states = n_states
         self.n_actions = n_actions
-        self.transitions = TransitionModel(n_states, n_actions, window, estimate, prior)
+        self.transitions = TransitionModel(
+            n_states, n_actions, window, estimate, prior, window_mode
+        )
         self.rewards: RewardModel = make_reward_model(reward, n_states, n_actions)
         self.terminal: NDArray[np.bool_] = np.zeros(n_states, dtype=bool)
         self.absorbing: NDArray[np.bool_] = np.zeros(n_states, dtype=bool)
@@ -83,7 +87,7 @@ class WorldModel:
     def known_pairs(self) -> list[tuple[int, int]]:
         """Pairs with at least one outcome, excluding absorbing states, in ``(s, a)`` order."""
         known = self.transitions.known_pairs() & ~self.absorbing[:, None]
-        return [(int(s), int(a)) for s, a in np.argwhere(known)]
+        return [(s, a) for s, a in np.argwhere(known).tolist()]
 
     def predecessors(self, state: int, threshold: float | None = None) -> list[tuple[int, int]]:
         """Pairs leading to ``state`` (see :meth:`TransitionModel.predecessors`), minus absorbing."""
@@ -91,6 +95,19 @@ class WorldModel:
         if not self.absorbing.any():
             return pairs
         return [(s, a) for s, a in pairs if not self.absorbing[s]]
+
+    def predecessor_items(
+        self, state: int, threshold: float | None = None
+    ) -> list[tuple[tuple[int, int], float]]:
+        """``[((s'', a''), T(s'', a'', state)), ...]`` for the pairs of :meth:`predecessors`."""
+        items = self.transitions.leading_to(state)
+        absorbing = self.absorbing.tolist() if self.absorbing.any() else None
+        return [
+            (pair, p)
+            for pair, p in items
+            if (threshold is None or p > threshold)
+            and (absorbing is None or not absorbing[pair[0]])
+        ]
 
     def set_absorbing(self, state: int, absorbing: bool = True) -> None:
         """Mark ``state`` absorbing (E3: a goal's outgoing transitions are ignored)."""

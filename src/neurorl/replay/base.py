@@ -14,7 +14,6 @@ backup costs a few list reads and float operations (no numpy scalar indexing, no
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol
 
@@ -83,7 +82,17 @@ class ValueTable:
     [3.0, 0.0]
     """
 
-    __slots__ = ("allowed_index", "n_actions", "n_states", "rows", "v", "zero_value")
+    __slots__ = (
+        "allowed_index",
+        "allowed_rows",
+        "n_actions",
+        "n_states",
+        "rows",
+        "single",
+        "tracked",
+        "v",
+        "zero_value",
+    )
 
     def __init__(
         self,
@@ -98,41 +107,54 @@ class ValueTable:
         mask = np.ones(array.shape, dtype=bool) if allowed is None else np.asarray(allowed, bool)
         if mask.shape != array.shape:
             raise ValueError(f"ValueTable: allowed has shape {mask.shape}, need {array.shape}")
-        if not mask.any(axis=1).all():
-            raise ValueError(
-                f"ValueTable: state {int(np.flatnonzero(~mask.any(axis=1))[0])} has no allowed action"
-            )
         self.allowed_index: list[list[int]] = [np.flatnonzero(row).tolist() for row in mask]
-        self.zero_value: list[bool] = (
-            [False] * self.n_states
-            if zero_value is None
-            else np.asarray(zero_value, dtype=bool).tolist()
+        self.allowed_rows: list[list[bool]] = mask.tolist()
+        forced = (
+            np.zeros(self.n_states, bool) if zero_value is None else np.asarray(zero_value, bool)
         )
+        if forced.shape != (self.n_states,):
+            raise ValueError(
+                f"ValueTable: zero_value has shape {forced.shape}, need ({self.n_states},)"
+            )
+        # A state without allowed actions (a terminal state, E3's emptied goal) has value 0.
+        self.zero_value: list[bool] = (forced | ~mask.any(axis=1)).tolist()
+        # tracked[s][a]: the pair enters V(s) (allowed, and V(s) not forced to 0).
+        self.tracked: list[list[bool]] = (mask & ~forced[:, None]).tolist()
+        self.single: list[bool] = [len(index) == 1 for index in self.allowed_index]
         self.rows: list[list[float]] = array.tolist()
         self.v: list[float] = [self._max(s) for s in range(self.n_states)]
 
     def _max(self, state: int) -> float:
         if self.zero_value[state]:
             return 0.0
-        row = self.rows[state]
-        return max([row[a] for a in self.allowed_index[state]])
+        row, allowed = self.rows[state], self.allowed_index[state]
+        if len(allowed) == 1:
+            return row[allowed[0]]
+        return max([row[a] for a in allowed])
 
     def set(self, state: int, action: int, value: float) -> float:
-        """Set Q(state, action) = value, keep V current, return the old value."""
+        """Set Q(state, action) = value, keep V current, return the old value.
+
+        A disallowed action's value is stored but never enters V (a model learned with more
+        moves than the task allows, as after E1's pre-training, can back such pairs up).
+        """
         row = self.rows[state]
         old = row[action]
         row[action] = value
-        if not self.zero_value[state]:
-            best = self.v[state]
-            if value > best:
-                self.v[state] = value
-            elif old == best and value < old:
-                self.v[state] = self._max(state)
+        if self.tracked[state][action]:
+            v = self.v
+            if value >= v[state] or self.single[state]:
+                v[state] = value
+            elif old == v[state]:
+                v[state] = max([row[a] for a in self.allowed_index[state]])
         return old
 
     def set_zero_value(self, state: int, zero: bool = True) -> None:
         """Force (or stop forcing) V(state) = 0, e.g. when a goal becomes absorbing."""
-        self.zero_value[state] = zero
+        self.zero_value[state] = zero or not self.allowed_index[state]
+        self.tracked[state] = [
+            allowed and not self.zero_value[state] for allowed in self.allowed_rows[state]
+        ]
         self.v[state] = self._max(state)
 
     def fill_state(self, state: int, value: float) -> None:
@@ -221,12 +243,3 @@ def check_transition(transition: Transition, n_states: int, n_actions: int, wher
         raise ValueError(
             f"{where}: transition {tuple(transition)} has an action outside [0, {n_actions})"
         )
-
-
-def as_transitions(items: Sequence[Sequence[float]]) -> list[Transition]:
-    """Build :class:`Transition` tuples from ``(s, a, r, s'[, done])`` sequences."""
-    out = []
-    for item in items:
-        done = bool(item[4]) if len(item) > 4 else False
-        out.append(Transition(int(item[0]), int(item[1]), float(item[2]), int(item[3]), done))
-    return out

@@ -20,7 +20,9 @@ A *pass* is one sweep of the buffer (``len(buffer)`` draws for :class:`UniformRe
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Sequence
+from typing import Literal
 
 import numpy as np
 
@@ -59,16 +61,18 @@ def q_learning_pass(
     The hot loop of all model-free strategies: list reads and float arithmetic only.
     """
     rows, v, n = values.rows, values.v, done_so_far
-    for s, a, r, s2, done in order:
-        if n >= limit:
-            return n, "budget"
+    after_backup = stop.after_backup
+    set_value = values.set
+    remaining = limit - n
+    for s, a, r, s2, done in order if len(order) <= remaining else order[:remaining]:
         old = rows[s][a]
-        target = r if done else r + gamma * v[s2]
-        new = old + alpha * (target - old)
-        values.set(s, a, new)
+        new = old + alpha * ((r if done else r + gamma * v[s2]) - old)
+        set_value(s, a, new)
         n += 1
-        if stop.after_backup(s, a, old, new):
+        if after_backup(s, a, old, new):
             return n, "criterion"
+    if len(order) > remaining:
+        return n, "budget"
     return n, None
 
 
@@ -166,7 +170,7 @@ class ShuffledReplay(_OrderedReplay):
         alpha: float,
         gamma: float,
         reshuffle_each_pass: bool = False,
-        buffer: str = "latest",
+        buffer: Literal["latest", "reference"] = "latest",
     ) -> None:
         super().__init__(memory, alpha, gamma)
         if buffer not in ("latest", "reference"):
@@ -175,7 +179,8 @@ class ShuffledReplay(_OrderedReplay):
             )
         self.reshuffle_each_pass = reshuffle_each_pass
         self.buffer = buffer
-        self._pending: list[Transition] = []
+        # Only the newest N transitions since the last phase can enter the reference buffer.
+        self._pending: deque[Transition] = deque(maxlen=memory.capacity)
         self._reference: list[Transition] = []
         self._order: list[Transition] = []
 
@@ -189,9 +194,9 @@ class ShuffledReplay(_OrderedReplay):
         """A permutation drawn at pass 0 (and at every pass if ``reshuffle_each_pass``)."""
         if pass_index == 0:
             if self.buffer == "reference":
-                merged = self._pending[::-1] + self._reference
+                merged = list(reversed(self._pending)) + self._reference
                 self._reference = merged[: self.memory.capacity]
-                self._pending = []
+                self._pending.clear()
                 base = self._reference
             else:
                 base = self.memory.oldest_first()

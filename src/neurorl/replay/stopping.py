@@ -26,7 +26,6 @@ import warnings
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
 
 from neurorl.models.world import WorldModel
 from neurorl.replay.base import StopCriterion, ValueTable
@@ -38,6 +37,10 @@ OnReach = Literal["stop", "warn", "raise"]
 
 class ReplayDidNotConverge(RuntimeError):
     """A replay phase hit a cap configured with ``on_reach="raise"``."""
+
+
+class ReplayCapWarning(UserWarning):
+    """A replay phase hit a cap configured with ``on_reach="warn"`` (it stopped there)."""
 
 
 def check_epsilon(epsilon: float, where: str) -> float:
@@ -78,12 +81,13 @@ class SumDeltaBelow:
     def _reset(self) -> None:
         self._sum = 0.0
         self._count = 0
-        self._start: dict[tuple[int, int], float] = {}
-        self._end: dict[tuple[int, int], float] = {}
+        self._start: dict[int, float] = {}
 
     def begin(self, values: ValueTable) -> bool:
         """Start a new phase (never stops before the first backup)."""
         self._reset()
+        self._rows = values.rows
+        self._n_actions = values.n_actions
         return False
 
     def after_backup(self, state: int, action: int, old: float, new: float) -> bool:
@@ -93,9 +97,9 @@ class SumDeltaBelow:
         elif self.measure == "signed":
             self._sum += new - old
         else:
-            key = (state, action)
-            self._start.setdefault(key, old)
-            self._end[key] = new
+            key = state * self._n_actions + action
+            if key not in self._start:
+                self._start[key] = old
         self._count += 1
         if self._block and self._count == self._block:
             return self._close_window()
@@ -110,7 +114,12 @@ class SumDeltaBelow:
     def variation(self) -> float:
         """The variation accumulated in the current (open) window."""
         if self.measure == "table":
-            return sum(abs(self._end[key] - start) for key, start in self._start.items())
+            rows, n_actions = self._rows, self._n_actions
+            total: float = sum(
+                abs(rows[key // n_actions][key % n_actions] - start)
+                for key, start in self._start.items()
+            )
+            return total
         return self._sum
 
     def _close_window(self) -> bool:
@@ -221,39 +230,58 @@ class BellmanResidualBelow:
         self.model = model
         self.gamma = float(gamma)
         self._values: ValueTable | None = None
-        self._residual: NDArray[np.float64] = np.zeros((model.n_states, model.n_actions))
-        self._known: NDArray[np.bool_] = np.zeros((model.n_states, model.n_actions), dtype=bool)
+        self._residual: list[list[float]] = []
+        self._known: list[list[bool]] = []
         self._v: list[float] = []
+        self._total = 0.0
 
     def begin(self, values: ValueTable) -> bool:
         """Compute every known pair's residual; stop at once if already converged."""
         model = self.model
         self._values = values
         self._v = list(values.v)
-        self._known = model.transitions.known_pairs() & ~model.absorbing[:, None]
+        known = model.transitions.known_pairs() & ~model.absorbing[:, None]
         target = model.rewards.expected + self.gamma * (
             model.transitions.probabilities @ values.values_array()
         )
-        self._residual = np.where(self._known, target - values.to_array(), 0.0)
-        return self.total() < self.epsilon
+        residual = np.where(known, target - values.to_array(), 0.0)
+        self._known = known.tolist()
+        self._residual = residual.tolist()
+        self._total = float(np.abs(residual).sum())
+        return self._total < self.epsilon
 
     def total(self) -> float:
         r""":math:`\sum_{known}|\delta_{s,a}|` (Eq. 7's left-hand side)."""
-        return float(np.abs(self._residual).sum())
+        return self._total
 
     def after_backup(self, state: int, action: int, old: float, new: float) -> bool:
         """Update the residuals touched by the backup and test Eq. 7."""
         assert self._values is not None, "BellmanResidualBelow.begin was not called"
-        residual = self._residual
-        if self._known[state, action]:
-            residual[state, action] -= new - old
+        residual, known = self._residual, self._known
+        if known[state][action]:
+            self._shift(state, action, old - new)
         v_new = self._values.v[state]
         dv = v_new - self._v[state]
         if dv != 0.0:
             self._v[state] = v_new
-            column = self.model.transitions.probabilities[:, :, state]
-            residual += np.where(self._known, (self.gamma * dv) * column, 0.0)
-        return self.total() < self.epsilon
+            scale, total = self.gamma * dv, self._total
+            for (s2, a2), p in self.model.transitions.leading_to(state):
+                if known[s2][a2]:
+                    row = residual[s2]
+                    before = row[a2]
+                    row[a2] = after = before + scale * p
+                    total += abs(after) - abs(before)
+            self._total = total
+        if self._total < self.epsilon:
+            # Confirm with an exact sum, so rounding in the running total cannot stop early.
+            self._total = sum(abs(r) for row in residual for r in row)
+        return self._total < self.epsilon
+
+    def _shift(self, state: int, action: int, change: float) -> None:
+        row = self._residual[state]
+        before = row[action]
+        row[action] = before + change
+        self._total += abs(before + change) - abs(before)
 
     def after_pass(self) -> bool:
         """Passes play no role in Eq. 7."""
@@ -277,7 +305,11 @@ class UntilExhausted:
 
 
 class MaxPasses:
-    """Stop after ``n`` passes; ``on_reach`` = ``"stop"``, ``"warn"`` (stop and warn) or ``"raise"``."""
+    """Stop after ``n`` passes.
+
+    ``on_reach``: ``"stop"``, ``"warn"`` (stop and warn with :class:`ReplayCapWarning`) or
+    ``"raise"`` (:class:`ReplayDidNotConverge`).
+    """
 
     def __init__(self, n: int, on_reach: OnReach = "stop") -> None:
         if n < 1:
@@ -306,7 +338,7 @@ class MaxPasses:
         if self.on_reach == "raise":
             raise ReplayDidNotConverge(message)
         if self.on_reach == "warn":
-            warnings.warn(message, RuntimeWarning, stacklevel=3)
+            warnings.warn(message, ReplayCapWarning, stacklevel=3)
         return True
 
 
