@@ -35,14 +35,13 @@ from neurorl.envs import TabularMDP
 from neurorl.robot import model
 from neurorl.robot.formats import (
     FloatArray,
-    load_key_states,
-    load_realistic_world,
     load_state_coords,
     load_transition_counts,
     load_transition_table,
     load_voronoi_centres,
 )
 from neurorl.robot.maps import OccupancyMap, circular_arena_map, load_ros_map
+from neurorl.robot.real_arena import load_key_states, load_realistic_world
 
 World = Literal["deterministic", "stochastic"]
 
@@ -86,7 +85,11 @@ class RobotMDP(TabularMDP):
 
     @property
     def entropy(self) -> FloatArray:
-        """Eq. 5 per state (bits), over the allowed actions."""
+        """Eq. 5 per state (bits), over the allowed actions.
+
+        Computed on :attr:`transition`; for the data-only map of the real arena (Fig. 10B) use
+        ``realistic_world(teleport=False)``, whose goal row is the data's, not the teleport.
+        """
         return model.state_entropy(self.transition, self.allowed_actions)
 
     @property
