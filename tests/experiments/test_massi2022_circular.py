@@ -245,7 +245,8 @@ def test_run_writes_tables_and_figures(tmp_path: Path) -> None:
     assert (first["state"] == 35).all()
     figures = {p.name for p in results.figures_dir.glob("*.png")}
     assert {"fig3_frechet.png", "fig5_learning_curves_stochastic.png", "fig10a_entropy.png",
-            "fig6_q_propagation_deterministic.png", "fig2a_circular_maze.png"} <= figures  # fmt: skip
+            "fig6_q_propagation_deterministic.png", "fig2a_circular_maze.png",
+            "fig10b_entropy_real_arena.png"} <= figures  # fmt: skip
     checked = EXPERIMENT.claims(ResultsDir(results.path)) if EXPERIMENT.claims else []
     assert any("window medians" in c.claim for c in checked)
 

@@ -634,7 +634,10 @@ def figure_6(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) 
 
 
 def figure_2a_10(results: ResultsDir) -> list[Path]:
-    """Fig. 2A (the 36 cells, start and goals) and Fig. 10A (Eq. 5 entropy per state)."""
+    """Fig. 2A (the 36 cells, start and goals) and Fig. 10 (Eq. 5 entropy per state).
+
+    Fig. 10A is the circular maze (both worlds); Fig. 10B the real arena of experiment 3.
+    """
     from neurorl.robot import circular_maze
     from neurorl.robot.drawing import draw_voronoi_map
 
@@ -652,12 +655,34 @@ def figure_2a_10(results: ResultsDir) -> list[Path]:
         entropy = circular_maze(world, goal=None).entropy  # type: ignore[arg-type]
         draw_voronoi_map(ax, centres, entropy, occupancy_map=occupancy, vmin=0.0, vmax=2.0,
                          cmap="magma", colorbar_label="H_env(s) (bits)")  # fmt: skip
-        ax.set_title(f"Fig. 10A: Eq. 5 entropy, {world} world (max {entropy.max():.2f} bits)")
+        ax.set_title(f"Fig. 10A: Eq. 5 entropy, {world} world\n(max {entropy.max():.2f} bits)",
+                     fontsize=10)  # fmt: skip
     fig.tight_layout()
     fig10 = results.figures_dir / "fig10a_entropy.png"
     fig.savefig(fig10, dpi=110)
     plt.close(fig)
-    return [fig2, fig10]
+    return [fig2, fig10, _figure_10b(results)]
+
+
+def _figure_10b(results: ResultsDir) -> Path:
+    """Fig. 10B: Eq. 5 entropy of experiment 3's real arena (its data rows, no teleport)."""
+    from neurorl.robot import realistic_world, realistic_world_map
+    from neurorl.robot.drawing import draw_voronoi_map
+
+    arena = realistic_world(teleport=False)
+    assert arena.state_coords is not None
+    entropy = arena.entropy
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    draw_voronoi_map(ax, arena.state_coords, entropy, occupancy_map=realistic_world_map(),
+                     vmin=0.0, vmax=max(2.0, float(entropy.max())), cmap="magma",
+                     colorbar_label="H_env(s) (bits)", state_labels=True)  # fmt: skip
+    ax.set_title(f"Fig. 10B: Eq. 5 entropy, real arena\n(max {entropy.max():.2f} bits)",
+                 fontsize=10)  # fmt: skip
+    fig.tight_layout()
+    path = results.figures_dir / "fig10b_entropy_real_arena.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def circular_figures(results: ResultsDir) -> list[Path]:
