@@ -431,7 +431,10 @@ SWEEP = register(
         units=sweep_units,
         run_unit=sweep_run_unit,
         plot=sweep_plot,
-        presets={"paper": AlphaSweepConfig()},
+        presets={
+            "paper": AlphaSweepConfig(),
+            "reference": AlphaSweepConfig(base_variant="reference"),
+        },
         quick=lambda c: dataclasses.replace(
             c, alphas=(0.2, 0.5, 0.8), n_individuals=4, individuals_per_unit=4
         ),
