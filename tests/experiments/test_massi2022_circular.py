@@ -287,3 +287,15 @@ def test_trial_windows_of_the_paper() -> None:
         "1-5": (0, 5), "20-25": (19, 25), "26-30": (25, 30), "45-50": (44, 50),
     }  # fmt: skip
     assert list(analysis.trial_windows("reference")) == ["1-5", "21-25", "26-30", "46-50"]
+
+
+def test_safety_caps_raise_clear_errors() -> None:
+    from neurorl.experiments.massi2022_common import SimulationError
+
+    task = build_task(SHORT, "stochastic")
+    too_short = dataclasses.replace(agent_parameters(SHORT), max_steps_per_trial=3)
+    with pytest.raises(SimulationError, match=r"mf-no-replay: trial 0 exceeded .* 3 steps"):
+        simulate(task, "mf-no-replay", too_short, np.random.default_rng(0))
+    one_pass = dataclasses.replace(agent_parameters(SHORT), max_repetitions=1)
+    with pytest.raises(SimulationError, match=r"mf-backward: the replay phase of trial 0"):
+        simulate(task, "mf-backward", one_pass, np.random.default_rng(0))

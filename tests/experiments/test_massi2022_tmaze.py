@@ -224,7 +224,10 @@ def test_trials_are_laps_and_rewards_follow_the_arm() -> None:
         went_left = path[1] == 18
         rewarded = went_left if trial < 12 else not went_left
         assert sim.reward[trial] == float(rewarded)
-        assert sim.n_actions[trial] in (18 + 2 * k for k in range(40)) or not went_left
+        # a lap is 18 (left) or 20 (right) steps, plus 2 per detour into the dead end 15
+        base = 18 if went_left else 20
+        assert sim.n_actions[trial] >= base and (sim.n_actions[trial] - base) % 2 == 0
+        assert (sim.n_actions[trial] - base) // 2 == np.count_nonzero(path == 14)
 
 
 def test_same_seed_same_run_different_seed_differs() -> None:
