@@ -108,7 +108,9 @@ def _drive(agent: Any, task: Task, rng: np.random.Generator) -> np.ndarray:
     return np.array(lengths)
 
 
-def _replay_layer_agent(kind: str, task: Task, rng: np.random.Generator, e1: bool) -> Any:
+def _replay_layer_agent(
+    kind: str, task: Task, rng: np.random.Generator, e1: bool, reference: bool = False
+) -> Any:
     n_states, n_actions = task.allowed.shape
     if kind != "mb-prioritized-sweeping":
         config = QReplayConfig(
@@ -119,9 +121,11 @@ def _replay_layer_agent(kind: str, task: Task, rng: np.random.Generator, e1: boo
         return QReplayAgent(n_states, n_actions, config, rng, task.allowed)
     mb = ModelBasedConfig(
         gamma=0.99 if e1 else 0.9, beta=3 if e1 else 15, epsilon=0.001,
-        queue_capacity=54 if e1 else 90, model_estimate="running",
+        queue_capacity=None if reference else 54 if e1 else 90, model_estimate="running",
         model_prior="uniform" if e1 else "zero", reward_model="last_per_transition",
-        full_policy="reject", ties="lifo", reinsert=True, predecessor_threshold="seen",
+        full_policy="reject", ties="lifo", reinsert=not reference,
+        predecessor_threshold="1/n_states" if reference else "seen",
+        replay_slice="tail" if reference else "none", cycle_length=54 if e1 else 90,
         priority_rule="predecessor", gate_predecessors=e1, online_predecessors=e1,
         shuffle_predecessors=False,
         stop=StopConfig("sum_delta", 0.001, measure="table", max_passes=10**6) if e1
@@ -147,12 +151,22 @@ def test_kernel_equals_replay_layer_agents_e2(kind: str, world: str) -> None:
     np.testing.assert_allclose(agent.q, mine.q_final, atol=tolerance)
 
 
-@pytest.mark.parametrize("kind", ["mf-backward", "mb-prioritized-sweeping"])
-def test_kernel_equals_replay_layer_agents_e1(kind: str) -> None:
+@pytest.mark.parametrize(
+    ("kind", "reference"),
+    [("mf-backward", False), ("mb-prioritized-sweeping", False), ("mb-prioritized-sweeping", True)],
+)
+def test_kernel_equals_replay_layer_agents_e1(kind: str, reference: bool) -> None:
+    # reference: no re-insertion (X5), T > 1/54 predecessors (X6), unbounded tail-sliced
+    # queue (X4); trials end in 25 in both cases
     config = TMazeConfig(trials_per_phase=8, pretrain_steps=0)
+    if reference:
+        config = dataclasses.replace(
+            config, ps_reinsert=False, ps_predecessor_rule="above_uniform",
+            ps_queue="reference_tail",
+        )  # fmt: skip
     task = tmaze_task(config)
     rng = np.random.default_rng(4)
-    agent = _replay_layer_agent(kind, task, rng, e1=True)
+    agent = _replay_layer_agent(kind, task, rng, e1=True, reference=reference)
     theirs = _drive(agent, dataclasses.replace(task), rng)
     mine = simulate(task, kind, tmaze_parameters(config), np.random.default_rng(4))
     np.testing.assert_array_equal(theirs, mine.n_actions)

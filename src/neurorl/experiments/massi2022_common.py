@@ -138,6 +138,9 @@ class AgentParameters:
     """Start state of the pre-training walk."""
     max_steps_per_trial: int = 100_000
     """Safety cap: a longer trial raises an error."""
+    ps_unbounded_tail: bool = False
+    """E1 reference queue (X4): no capacity; each replay phase keeps only its N lowest-priority
+    entries and discards the others."""
 
     def __post_init__(self) -> None:
         """Check ranges and option names."""
@@ -507,6 +510,7 @@ def _ps_replay(
     pq_a: IntArray,
     pq_p: FloatArray,
     size_in: int,
+    cycle_length: int,
     gamma: float,
     epsilon: float,
     stop_rule: int,
@@ -522,12 +526,11 @@ def _ps_replay(
     record: bool,
     rng: np.random.Generator,
 ) -> tuple[int, int, int]:
-    """Cycles of up to N prioritized backups; returns (backups, cycles, queue size).
+    """Cycles of up to ``cycle_length`` prioritized backups; returns (backups, cycles, size).
 
     ``cycles`` is -1 when ``max_repetitions`` cycles did not meet the stop rule.
     """
     size = size_in
-    cycle_length = pq_s.shape[0]
     backups = 0
     cycles = 0
     while True:
@@ -617,6 +620,7 @@ def _simulate_kernel(  # noqa: C901 - one individual's whole life, kept in one c
     evict_lowest, per_transition = int_params[13] != 0, int_params[14] != 0
     model_uniform, pretrain_steps = int_params[15] != 0, int_params[16]
     pretrain_start, max_steps_per_trial = int_params[17], int_params[18]
+    unbounded_tail = int_params[19] != 0
 
     n_states, n_actions, _ = transition_cdf.shape
     q = np.zeros((n_states, n_actions))
@@ -626,9 +630,11 @@ def _simulate_kernel(  # noqa: C901 - one individual's whole life, kept in one c
     visits = np.zeros((n_states, n_actions))
     reward_sas = np.zeros((n_states, n_actions, n_states))
     reward_sa = np.zeros((n_states, n_actions))
-    pq_s = np.zeros(buffer_size, dtype=np.int64)
-    pq_a = np.zeros(buffer_size, dtype=np.int64)
-    pq_p = np.zeros(buffer_size)
+    # One entry per pair at most: an "unbounded" queue (X4) never holds more than S * A.
+    pq_capacity = n_states * n_actions if unbounded_tail else buffer_size
+    pq_s = np.zeros(pq_capacity, dtype=np.int64)
+    pq_a = np.zeros(pq_capacity, dtype=np.int64)
+    pq_p = np.zeros(pq_capacity)
     pq_size = 0
     # MF replay buffer, newest first (or the persisting shuffled order of X14).
     buf_s = np.zeros(buffer_size, dtype=np.int64)
@@ -736,9 +742,12 @@ def _simulate_kernel(  # noqa: C901 - one individual's whole life, kept in one c
             if due and agent_kind != 0:
                 # The replay phase: MF buffers take the transitions since the last replay.
                 if agent_kind == 3:
+                    if unbounded_tail:
+                        # X4: the phase keeps only the N lowest entries (the front of the list)
+                        pq_size = min(pq_size, buffer_size)
                     backups, cycles, pq_size = _ps_replay(
                         q, model, model_counts, reward_sas, reward_sa, pq_s, pq_a, pq_p,
-                        pq_size, gamma, epsilon, ps_stop, max_repetitions, ps_reinsert,
+                        pq_size, buffer_size, gamma, epsilon, ps_stop, max_repetitions, ps_reinsert,
                         only_if_changed, rule_above_uniform, priority_arrival, per_transition,
                         shuffle_predecessors, evict_lowest, counts, record, rng,
                     )  # fmt: skip
@@ -839,6 +848,7 @@ def _int_params(params: AgentParameters) -> IntArray:
             params.pretrain_steps,
             params.pretrain_start,
             params.max_steps_per_trial,
+            params.ps_unbounded_tail,
         ],
         dtype=np.int64,
     )

@@ -80,6 +80,9 @@ class TMazeConfig:
     """Re-insert the popped pair with its new |dQ| (paper; the E1 reference does not, X5)."""
     ps_predecessor_rule: Literal["visited", "above_uniform"] = "visited"
     """Predecessor test: ``N(s'',a'',s) >= 1`` (paper) or ``T(s'',a'',s) > 1/54`` (X6)."""
+    ps_queue: Literal["capacity", "reference_tail"] = "capacity"
+    """PS queue: at most N entries, a new pair rejected when full (default), or the reference's
+    unbounded list of which each replay phase keeps the N lowest entries (X4)."""
     max_repetitions: int = 1_000_000
     """Safety cap on passes/cycles of one replay phase (the paper and reference have none)."""
     common_random_numbers: bool = False
@@ -114,6 +117,8 @@ class TMazeConfig:
         for s in self.replay_states:
             if not 1 <= s <= 54:
                 raise ValueError(f"TMazeConfig.replay_states: {s} is not a state id in 1..54")
+        if self.ps_queue not in ("capacity", "reference_tail"):
+            raise ValueError(f"TMazeConfig.ps_queue: unknown {self.ps_queue!r}")
         if self.pretrain_steps < 0:
             raise ValueError("TMazeConfig.pretrain_steps must be >= 0")
         # the AgentParameters check the remaining ranges (alpha, gamma, beta, epsilon)
@@ -139,6 +144,7 @@ def agent_parameters(config: TMazeConfig) -> AgentParameters:
         model_init_uniform=True,
         pretrain_steps=config.pretrain_steps,
         pretrain_start=22,
+        ps_unbounded_tail=config.ps_queue == "reference_tail",
     )
 
 
@@ -149,6 +155,7 @@ REFERENCE = TMazeConfig(
     schedule="steps",
     ps_reinsert=False,
     ps_predecessor_rule="above_uniform",
+    ps_queue="reference_tail",
     common_random_numbers=True,
     iterations_metric="reference",
     band="sd",
