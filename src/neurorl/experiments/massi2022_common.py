@@ -42,7 +42,7 @@ from numpy.typing import NDArray
 F = TypeVar("F", bound=Callable[..., Any])
 
 try:  # numba is an optional accelerator: the functions below are plain Python without it
-    from numba import njit as _numba_njit
+    from numba import njit as _numba_njit  # type: ignore[import-not-found,unused-ignore]
 
     HAVE_NUMBA = True
 except ImportError:  # pragma: no cover - exercised only where numba is absent
