@@ -709,8 +709,9 @@ def _medians_text(stats_table: pd.DataFrame, world: str, window: str) -> str:
 VORONOI_RESOLUTION = 0.02
 """Raster step (m) of the small Voronoi maps of Fig. 6 (the arena is 2.6 m wide)."""
 
-MIN_INDIVIDUALS_FOR_TESTS = 50
-"""Below this many individuals per agent the significance claims are reported as undecided."""
+MIN_INDIVIDUALS_FOR_TESTS = 100
+"""Below the paper's 100 individuals per agent the significance claims are "undecided": at 50
+individuals some of the paper's comparisons already flip from seed to seed (see the docs)."""
 
 
 def _decided(verdict: bool, n_individuals: int) -> bool | None:

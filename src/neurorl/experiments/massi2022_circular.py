@@ -326,7 +326,7 @@ EXPERIMENT = register(
         run_unit=run_unit,
         plot=plot,
         presets={"paper": CircularConfig(), "reference": REFERENCE},
-        quick=lambda c: dataclasses.replace(c, n_individuals=50, individuals_per_unit=25),
+        quick=lambda c: dataclasses.replace(c, n_individuals=20, individuals_per_unit=20),
         cli_aliases={"agents": "n_individuals"},
         claims=claims,
         reproductions=("massi2022",),
