@@ -1,0 +1,858 @@
+"""Figures and statistics of Massi et al. (2022), experiments 1 and 2, from saved tables only.
+
+Experiment 1 (``massi2022-tmaze``): Fig. 1B, reward rate and ln(model iterations) per trial,
+mean and band over individuals, the reward switch marked; Fig. 1A, the ``max_a Q`` gradient over
+the maze after 3 trials of MF backward replay.
+
+Experiment 2 (``massi2022-circular``): Fig. 5, quartiles of the number of actions per trial on a
+log axis, with Kruskal-Wallis and pairwise Mann-Whitney U tests in the trial windows 1-5,
+20-25, 26-30 and 45-50; Fig. 3, Fréchet distances of trajectories to the optimal greedy path,
+Kruskal-Wallis between the worlds; Fig. 6, ``max_a Q`` on the Voronoi cells after trials 1, 2,
+25 and 26; Fig. 10A, the entropy of Eq. 5 per state; Fig. 4, the alpha sweep of Eq. 6.
+
+Claims are returned as plain dicts (``claim``, ``measured``, ``holds``, ``figure``) that the
+experiment modules wrap for the reproduction report.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, cast
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+from scipy import stats
+
+from neurorl.runner.results import ResultsDir
+
+FloatArray = NDArray[np.float64]
+
+AGENT_ORDER = ("mf-no-replay", "mf-backward", "mf-shuffled", "mb-prioritized-sweeping")
+AGENT_LABELS = {
+    "mf-no-replay": "MF no replay",
+    "mf-backward": "MF backward replay",
+    "mf-shuffled": "MF shuffled replay",
+    "mb-prioritized-sweeping": "MB prioritized sweeping",
+}
+AGENT_SHORT = {
+    "mf-no-replay": "none",
+    "mf-backward": "backward",
+    "mf-shuffled": "shuffled",
+    "mb-prioritized-sweeping": "PS",
+}
+AGENT_COLOURS = {
+    "mf-no-replay": "tab:grey",
+    "mf-backward": "tab:blue",
+    "mf-shuffled": "tab:orange",
+    "mb-prioritized-sweeping": "tab:green",
+}
+ClaimDict = dict[str, Any]
+
+
+def _agents(table: pd.DataFrame) -> list[str]:
+    present = set(table["agent"])
+    return [a for a in AGENT_ORDER if a in present]
+
+
+# --- experiment 1 --------------------------------------------------------------------------------
+
+
+def aligned_trials(trials: pd.DataFrame, trials_per_phase: int) -> pd.DataFrame:
+    """Index trials from the start of their reward phase.
+
+    Phase k covers aligned trials ``k n .. k n + n - 1``. Under the paper's trial schedule this is the trial number. Under the reference step schedule
+    (switch at step 2,000) it keeps each phase's first ``trials_per_phase`` trials, as the
+    reference figure keeps trials 1-100 and TC..TC+99 (TC: the first trial under the new rule).
+    """
+    table = trials.sort_values(["agent", "individual", "trial"]).copy()
+    first = table.groupby(["agent", "individual", "phase"])["trial"].transform("min")
+    table["trial_in_phase"] = table["trial"] - first
+    table = table[table["trial_in_phase"] < trials_per_phase]
+    table["aligned_trial"] = table["phase"] * trials_per_phase + table["trial_in_phase"]
+    return table
+
+
+def iterations_measure(trials: pd.DataFrame, metric: str, buffer_size: int) -> FloatArray:
+    """Fig. 1B top, one value per trial (X9).
+
+    ``total``: ln of every Q update of the trial, online plus replay; ``replay_only``:
+    ln(1 + replay updates); ``reference``: the MATLAB figure's ``ln(n + max(0, replay - N n))``.
+    """
+    steps = trials["n_actions"].to_numpy(dtype=np.float64)
+    replay = trials["replay_iterations"].to_numpy(dtype=np.float64)
+    if metric == "total":
+        return np.asarray(np.log(steps + replay), dtype=np.float64)
+    if metric == "replay_only":
+        return np.asarray(np.log1p(replay), dtype=np.float64)
+    if metric == "reference":
+        return np.asarray(np.log(steps + np.maximum(0.0, replay - buffer_size * steps)))
+    raise ValueError(f"iterations_metric must be total, replay_only or reference, got {metric!r}")
+
+
+def reward_rate_curves(trials: pd.DataFrame) -> pd.DataFrame:
+    """Mean, SD and SEM over individuals of 'rewarded in this trial', per agent and trial."""
+    table = trials.assign(rewarded=(trials["reward"] > 0).astype(float))
+    grouped = table.groupby(["agent", "aligned_trial"])["rewarded"]
+    out = grouped.agg(["mean", "std", "count"]).reset_index()
+    out["sem"] = out["std"] / np.sqrt(out["count"])
+    return out
+
+
+def _config(results: ResultsDir) -> dict[str, Any]:
+    config: dict[str, Any] = results.config().get("config", {})
+    return config
+
+
+def tmaze_figures(results: ResultsDir) -> list[Path]:
+    """Draw Fig. 1B and Fig. 1A into ``results.figures_dir``."""
+    config = _config(results)
+    per_phase = int(config.get("trials_per_phase", 100))
+    trials = aligned_trials(results.table("trials"), per_phase)
+    paths = [_figure_1b(results, trials, config, per_phase)]
+    if "q_values" in results.tables():
+        paths.append(_figure_1a(results, results.table("q_values")))
+    return paths
+
+
+def _figure_1b(
+    results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any], per_phase: int
+) -> Path:
+    metric = str(config.get("iterations_metric", "total"))
+    band = str(config.get("band", "sem"))
+    trials = trials.assign(
+        log_iterations=iterations_measure(trials, metric, int(config.get("buffer_size", 54)))
+    )
+    rates = reward_rate_curves(trials)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for agent in _agents(trials):
+        colour = AGENT_COLOURS[agent]
+        it = trials[trials["agent"] == agent].groupby("aligned_trial")["log_iterations"]
+        mean, spread = it.mean(), it.std()
+        if band == "sem":
+            spread = spread / np.sqrt(it.count())
+        top.plot(mean.index, mean, color=colour, label=AGENT_LABELS[agent], lw=1.5)
+        top.fill_between(mean.index, mean - spread, mean + spread, color=colour, alpha=0.2)
+        r = rates[rates["agent"] == agent]
+        bottom.plot(r["aligned_trial"], r["mean"], color=colour, lw=1.5)
+        spread_rate = r["sem"] if band == "sem" else r["std"]
+        bottom.fill_between(
+            r["aligned_trial"],
+            r["mean"] - spread_rate,
+            r["mean"] + spread_rate,
+            color=colour,
+            alpha=0.2,
+        )
+    for ax in (top, bottom):
+        ax.axvline(per_phase - 0.5, color="k", ls="--", lw=0.8)
+    top.set_ylabel({"total": "ln(# model iterations)", "replay_only": "ln(1 + # replay updates)"}
+                   .get(metric, "ln(# iterations), reference formula"))  # fmt: skip
+    bottom.set_ylabel("reward rate")
+    bottom.set_xlabel("trial (reward moves to the right arm at the dashed line)")
+    bottom.set_ylim(-0.05, 1.05)
+    top.legend(fontsize=8, loc="upper right")
+    top.set_title(f"Massi et al. 2022, Fig. 1B (mean ± {band.upper()} over individuals)")
+    fig.tight_layout()
+    path = results.figures_dir / "fig1b_tmaze_learning.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def pick_fig1a_individual(q_values: pd.DataFrame, agent: str = "mf-backward") -> int:
+    """The individual shown in Fig. 1A.
+
+    The first with 2 rewarded trials out of 3 (the caption's "2 correct / 1 error"), else the
+    one with most rewards.
+    """
+    table = q_values[q_values["agent"] == agent].groupby("individual")["rewards_so_far"].first()
+    two = table[table == 2]
+    chosen = two.index[0] if len(two) else table.idxmax()
+    return int(cast(int, chosen))
+
+
+def _figure_1a(results: ResultsDir, q_values: pd.DataFrame) -> Path:
+    from neurorl.envs.tmaze import load_tmaze
+
+    maze = load_tmaze()
+    individual = pick_fig1a_individual(q_values)
+    rows = q_values[(q_values["agent"] == "mf-backward") & (q_values["individual"] == individual)]
+    grid = np.full((6, 9), np.nan)
+    for state, value in zip(rows["state"], rows["max_q"], strict=True):
+        if maze.corridor[state]:
+            x, y = maze.coordinates[state]
+            grid[y - 1, x - 1] = value
+    fig, ax = plt.subplots(figsize=(6, 4))
+    image = ax.imshow(grid, cmap="viridis", origin="upper")
+    fig.colorbar(image, ax=ax, label="max_a Q(s, a)")
+    for state in np.flatnonzero(maze.corridor):
+        x, y = maze.coordinates[state]
+        ax.text(x - 1, y - 1, str(state + 1), ha="center", va="center", fontsize=6, color="w")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    rewards = int(rows["rewards_so_far"].iloc[0])
+    ax.set_title(
+        f"Fig. 1A: MF backward replay after 3 trials\n({rewards} rewarded, individual {individual})",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    path = results.figures_dir / "fig1a_tmaze_q_gradient.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def moving_average(values: Sequence[float] | FloatArray, window: int) -> FloatArray:
+    """Trailing mean over ``window`` values (shorter at the start)."""
+    x = np.asarray(values, dtype=np.float64)
+    cumulative = np.concatenate([[0.0], np.cumsum(x)])
+    idx = np.arange(1, len(x) + 1)
+    lo = np.maximum(0, idx - window)
+    out: FloatArray = (cumulative[idx] - cumulative[lo]) / (idx - lo)
+    return out
+
+
+def trials_to_criterion(rate: FloatArray, fraction: float = 0.9, window: int = 10) -> int:
+    """First trial (1-based) at which the moving average reaches ``fraction`` of its best.
+
+    The average runs over the last ``window`` trials of the reward rate.
+    """
+    smooth = moving_average(rate, window)
+    return int(np.argmax(smooth >= fraction * smooth.max())) + 1
+
+
+def tmaze_summary(trials: pd.DataFrame, per_phase: int) -> dict[str, dict[str, float]]:
+    """Numbers behind the claims: per agent, learning speed, rates and replay iterations."""
+    table = aligned_trials(trials, per_phase)
+    rates = reward_rate_curves(table)
+    summary: dict[str, dict[str, float]] = {}
+    for agent in _agents(table):
+        r = rates[rates["agent"] == agent].set_index("aligned_trial")["mean"]
+        first, second = r.loc[: per_phase - 1].to_numpy(), r.loc[per_phase:].to_numpy()
+        it = table[table["agent"] == agent].groupby("aligned_trial")["replay_iterations"]
+        iters = it.mean()
+        summary[agent] = {
+            "trials_to_90pct_best": float(trials_to_criterion(first)),
+            "best_rate_phase1": float(moving_average(first, 10).max()),
+            "rate_trials_1_10": float(first[:10].mean()),
+            "rate_trials_11_100": float(first[10:].mean()),
+            "rate_after_switch_1_5": float(second[:5].mean()) if len(second) else np.nan,
+            "rate_after_switch_11_100": float(second[10:].mean()) if len(second) else np.nan,
+            "min_rate_after_switch": float(second[:10].min()) if len(second) else np.nan,
+            "mean_iterations_trials_1_10": float(iters.loc[:9].mean()),
+            "median_iterations_trials_21_100": float(it.median().loc[20 : per_phase - 1].median()),
+            "peak_iterations_after_switch": float(iters.loc[per_phase : per_phase + 9].max()),
+        }
+    return summary
+
+
+def tmaze_claims(results: ResultsDir) -> list[ClaimDict]:
+    """Section 2.2 findings checked on the saved trials table."""
+    per_phase = int(_config(results).get("trials_per_phase", 100))
+    summary = tmaze_summary(results.table("trials"), per_phase)
+    fig = "fig1b_tmaze_learning.png"
+    claims: list[ClaimDict] = []
+    replay_agents = [a for a in ("mf-backward", "mf-shuffled", "mb-prioritized-sweeping")
+                     if a in summary]  # fmt: skip
+    if "mf-no-replay" in summary:
+        s = summary["mf-no-replay"]
+        claims.append({
+            "claim": "MF without replay needs about 60-70 trials to reach its best reward rate",
+            "measured": f"{s['trials_to_90pct_best']:.0f} trials to 90% of its best 10-trial "
+            f"mean rate ({s['best_rate_phase1']:.2f})",
+            "holds": bool(40 <= s["trials_to_90pct_best"] <= 100),
+            "figure": fig,
+        })  # fmt: skip
+        claims.append({
+            "claim": "MF without replay barely recovers within the 100 trials after the switch",
+            "measured": f"mean reward rate {s['rate_after_switch_11_100']:.2f} in trials "
+            f"11-100 after the switch (before: {s['rate_trials_11_100']:.2f})",
+            "holds": bool(s["rate_after_switch_11_100"] < 0.5),
+            "figure": fig,
+        })  # fmt: skip
+    for agent in replay_agents:
+        s = summary[agent]
+        fast = s["trials_to_90pct_best"] <= 15 and s["rate_trials_11_100"] >= 0.85
+        claims.append({
+            "claim": f"{AGENT_LABELS[agent]} reaches a reward rate near 1 within ~10 trials",
+            "measured": f"90% of best after {s['trials_to_90pct_best']:.0f} trials; mean rate "
+            f"{s['rate_trials_11_100']:.2f} in trials 11-100",
+            "holds": bool(fast),
+            "figure": fig,
+        })  # fmt: skip
+        recovers = s["min_rate_after_switch"] < 0.8 and s["rate_after_switch_11_100"] >= 0.85
+        claims.append({
+            "claim": f"{AGENT_LABELS[agent]} drops briefly after the switch and recovers quickly",
+            "measured": f"lowest rate {s['min_rate_after_switch']:.2f} in the 10 trials after "
+            f"the switch, mean {s['rate_after_switch_11_100']:.2f} afterwards",
+            "holds": bool(recovers),
+            "figure": fig,
+        })  # fmt: skip
+        burst = s["peak_iterations_after_switch"] > 10 * max(
+            s["median_iterations_trials_21_100"], 1.0
+        )
+        claims.append({
+            "claim": f"{AGENT_LABELS[agent]}: replay is low most of the time, with a sharp "
+            "peak after the switch",
+            "measured": f"median {s['median_iterations_trials_21_100']:.0f} replay updates per "
+            f"trial in trials 21-100, peak of the mean {s['peak_iterations_after_switch']:.0f} "
+            "in the 10 trials after the switch",
+            "holds": bool(burst),
+            "figure": fig,
+        })  # fmt: skip
+    mf_replays = [a for a in ("mf-backward", "mf-shuffled") if a in summary]
+    if "mb-prioritized-sweeping" in summary and mf_replays:
+        ps = summary["mb-prioritized-sweeping"]["mean_iterations_trials_1_10"]
+        mf = min(summary[a]["mean_iterations_trials_1_10"] for a in mf_replays)
+        claims.append({
+            "claim": "MB prioritized sweeping performs far fewer replay iterations than the MF "
+            "replays in the first 5-10 trials",
+            "measured": f"mean replay updates per trial in trials 1-10: PS {ps:.0f}, fewest "
+            f"MF replay {mf:.0f} (ratio {ps / max(mf, 1.0):.2f})",
+            "holds": bool(ps < 0.75 * mf),
+            "figure": fig,
+        })  # fmt: skip
+    return claims
+
+
+# --- experiment 2 --------------------------------------------------------------------------------
+
+
+def trial_windows(
+    reading: str = "titles", switch_trial: int = 25, n_trials: int = 50
+) -> dict[str, tuple[int, int]]:
+    """Fig. 5 trial windows: label (1-based trials) -> 0-based half-open range.
+
+    ``titles``: the first 5 trials, the last 6 before the switch, the first 5 after it and the
+    last 6 (1-5, 20-25, 26-30, 45-50 for the paper's 50 trials), as the panel titles say;
+    ``reference``: the first and last 5 trials of each phase, as the reference's saved files
+    are read (1-5, 21-25, 26-30, 46-50).
+    """
+    if reading not in ("titles", "reference"):
+        raise ValueError(f"window reading must be 'titles' or 'reference', got {reading!r}")
+    tail = 6 if reading == "titles" else 5
+    ranges = [
+        (0, 5),
+        (switch_trial - tail, switch_trial),
+        (switch_trial, switch_trial + 5),
+        (n_trials - tail, n_trials),
+    ]
+    return {f"{lo + 1}-{hi}": (max(lo, 0), hi) for lo, hi in ranges}
+
+
+def _windows(config: dict[str, Any]) -> dict[str, tuple[int, int]]:
+    return trial_windows(
+        str(config.get("window_reading", "titles")),
+        int(config.get("switch_trial", 25)),
+        int(config.get("n_trials", 50)),
+    )
+
+
+HARDCODED_OPTIMAL_PATHS = {
+    "deterministic": (35, 28, 26, 1, 23, 10, 22),
+    "stochastic": (35, 33, 17, 16, 7, 9, 22),
+}
+"""The reference's optimal paths to state 22 (Fig. 3)."""
+
+
+def window_means(
+    trials: pd.DataFrame, world: str, window: tuple[int, int]
+) -> dict[str, FloatArray]:
+    """Each individual's mean number of actions in a trial window, per agent."""
+    lo, hi = window
+    table = trials[(trials["world"] == world) & (trials["trial"] >= lo) & (trials["trial"] < hi)]
+    means = table.groupby(["agent", "individual"])["n_actions"].mean()
+    return {a: means.loc[a].to_numpy(dtype=np.float64) for a in _agents(table)}
+
+
+def window_statistics(
+    trials: pd.DataFrame, windows: dict[str, tuple[int, int]] | None = None
+) -> pd.DataFrame:
+    """Fig. 5 statistics per world and trial window.
+
+    Each agent's median of the individual window means, the Kruskal-Wallis p across agents and
+    the pairwise two-sided Mann-Whitney U p-values (no multiple-comparison correction, as in
+    the paper).
+    """
+    rows = []
+    for world in sorted(set(trials["world"])):
+        for label, window in (windows or trial_windows()).items():
+            means = window_means(trials, world, window)
+            agents = list(means)
+            kruskal_p = (
+                float(stats.kruskal(*means.values()).pvalue)
+                if len(agents) > 1 and any(np.ptp(v) > 0 for v in means.values())
+                else np.nan
+            )
+            for agent in agents:
+                row: dict[str, Any] = {
+                    "world": world,
+                    "window": label,
+                    "agent": agent,
+                    "median": float(np.median(means[agent])),
+                    "kruskal_p": kruskal_p,
+                }
+                for other in agents:
+                    if other != agent:
+                        row[f"p_vs_{other}"] = _mann_whitney(means[agent], means[other])
+                rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _mann_whitney(x: FloatArray, y: FloatArray, alternative: str = "two-sided") -> float:
+    if np.all(x == x[0]) and np.array_equal(np.unique(x), np.unique(y)):
+        return 1.0
+    return float(stats.mannwhitneyu(x, y, alternative=alternative).pvalue)
+
+
+def _log(values: FloatArray | pd.Series, base: str) -> FloatArray:
+    x = np.asarray(values, dtype=np.float64)
+    return np.asarray(np.log2(x) if base == "2" else np.log(x), dtype=np.float64)
+
+
+def figure_5(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) -> list[Path]:
+    """Fig. 5: quartiles of ln(actions) per trial, and the window violins with medians."""
+    base = str(config.get("log_base", "e"))
+    switch = int(config.get("switch_trial", 25))
+    paths = []
+    for world in sorted(set(trials["world"])):
+        table = trials[trials["world"] == world]
+        fig = plt.figure(figsize=(11, 7))
+        grid = fig.add_gridspec(2, 4, height_ratios=(1.3, 1))
+        top = fig.add_subplot(grid[0, :])
+        for agent in _agents(table):
+            q = (
+                table[table["agent"] == agent]
+                .groupby("trial")["n_actions"]
+                .quantile([0.25, 0.5, 0.75])
+                .unstack()
+            )
+            x = q.index.to_numpy() + 1
+            colour = AGENT_COLOURS[agent]
+            top.plot(x, _log(q[0.5], base), color=colour, label=AGENT_LABELS[agent])
+            top.fill_between(x, _log(q[0.25], base), _log(q[0.75], base), color=colour, alpha=0.15)
+        top.axvline(switch + 0.5, color="k", ls="--", lw=0.8)
+        top.set_xlabel("trial (the reward moves from 22 to 4 at the dashed line)")
+        top.set_ylabel(f"{'log2' if base == '2' else 'ln'}(# actions), quartiles")
+        top.legend(fontsize=8)
+        top.set_title(f"Fig. 5, {world} world: first, median and third quartile over individuals")
+        for k, (label, window) in enumerate(_windows(config).items()):
+            ax = fig.add_subplot(grid[1, k])
+            means = window_means(trials, world, window)
+            agents = list(means)
+            parts = ax.violinplot([_log(means[a], base) for a in agents], showmedians=True)
+            for body, agent in zip(list(cast(list[Any], parts["bodies"])), agents, strict=True):
+                body.set_color(AGENT_COLOURS[agent])
+            ax.set_xticks(range(1, len(agents) + 1), [AGENT_SHORT[a] for a in agents])
+            ax.set_title(f"trials {label}", fontsize=9)
+        fig.tight_layout()
+        path = results.figures_dir / f"fig5_learning_curves_{world}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def representative_individual(trials: pd.DataFrame, world: str, switch_trial: int = 25) -> int:
+    r"""The reference's representative individual of a world (Figs 3 and 6).
+
+    It minimises :math:`\sum_{agent}\sum_{t < 25} |n_{i,t} - \mathrm{median}_i(n_{i,t})|`, the
+    distance of its numbers of actions to the per-trial medians over individuals.
+    """
+    table = trials[(trials["world"] == world) & (trials["trial"] < switch_trial)]
+    medians = table.groupby(["agent", "trial"])["n_actions"].transform("median")
+    distance = (table["n_actions"] - medians).abs().groupby(table["individual"]).sum()
+    return int(cast(int, distance.idxmin()))
+
+
+def optimal_path(world: str, goal: int = 22, start: int = 35, gamma: float = 0.9) -> list[int]:
+    """Greedy path of Q* from ``start`` to ``goal``, following the most probable successor.
+
+    Q* comes from value iteration to machine precision on the true transitions, with the goal
+    terminal and the reward 1 on entering it (spec section 3.1).
+    """
+    from neurorl.robot import circular_maze
+    from neurorl.rules.planning import value_iteration
+
+    mdp = circular_maze(world, goal=goal)  # type: ignore[arg-type]
+    q_star, _ = value_iteration(
+        mdp.transition, mdp.reward, gamma, tol=1e-14, allowed=mdp.allowed_actions,
+        terminal=mdp.terminal,
+    )  # fmt: skip
+    q_star = np.where(mdp.allowed_actions, q_star, -np.inf)
+    path = [start]
+    while path[-1] != goal:
+        s = path[-1]
+        successor = int(np.argmax(mdp.transition[s, int(np.argmax(q_star[s]))]))
+        if successor in path:
+            raise RuntimeError(f"the greedy path of {world} loops at state {successor}: {path}")
+        path.append(successor)
+    return path
+
+
+def frechet_table(
+    trajectories: pd.DataFrame, trials: pd.DataFrame, config: dict[str, Any]
+) -> pd.DataFrame:
+    """Fréchet distance of each trajectory in trials 1-24 to the optimal path (Fig. 3).
+
+    A trajectory is the sequence of departure states of a trial (the goal excluded), as cell
+    centres in metres; the distance is the discrete Fréchet distance of ``similaritymeasures``.
+    """
+    import similaritymeasures
+
+    from neurorl.robot import circular_maze
+
+    centres = circular_maze("deterministic", goal=None).state_coords
+    assert centres is not None
+    population = str(config.get("frechet_population", "representative"))
+    hardcoded = str(config.get("optimal_path", "computed")) == "hardcoded"
+    rows = []
+    for world in sorted(set(trials["world"])):
+        best = list(HARDCODED_OPTIMAL_PATHS[world]) if hardcoded else optimal_path(world)
+        best_xy = centres[best[:-1]]
+        table = trajectories[(trajectories["world"] == world) & (trajectories["trial"] < 24)]
+        if population == "representative":
+            table = table[table["individual"] == representative_individual(trials, world)]
+        for (agent, individual, trial), group in table.groupby(["agent", "individual", "trial"]):
+            states = group.sort_values("step")["state"].to_numpy()[:-1]
+            rows.append({
+                "world": world, "agent": agent, "individual": individual, "trial": trial,
+                "frechet": float(similaritymeasures.frechet_dist(centres[states], best_xy)),
+            })  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def frechet_tests(distances: pd.DataFrame) -> pd.DataFrame:
+    """Kruskal-Wallis H-test, deterministic against stochastic world, per agent (Fig. 3)."""
+    rows = []
+    for agent in _agents(distances):
+        d = distances[distances["agent"] == agent]
+        det = d.loc[d["world"] == "deterministic", "frechet"].to_numpy()
+        sto = d.loc[d["world"] == "stochastic", "frechet"].to_numpy()
+        if len(det) and len(sto):
+            same = np.ptp(np.concatenate([det, sto])) == 0
+            p = 1.0 if same else float(stats.kruskal(det, sto).pvalue)
+            rows.append({"agent": agent, "mean_deterministic": det.mean(),
+                         "mean_stochastic": sto.mean(), "kruskal_p": p})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def figure_3(results: ResultsDir, distances: pd.DataFrame) -> Path:
+    """Fig. 3: violins of the Fréchet distances per agent, both worlds."""
+    worlds = sorted(set(distances["world"]))
+    fig, axes = plt.subplots(1, len(worlds), figsize=(5 * len(worlds), 4), sharey=True,
+                             squeeze=False)  # fmt: skip
+    for ax, world in zip(axes[0], worlds, strict=True):
+        d = distances[distances["world"] == world]
+        agents = _agents(d)
+        data = [d.loc[d["agent"] == a, "frechet"].to_numpy() for a in agents]
+        ax.violinplot(data, showmeans=True)
+        for k, values in enumerate(data, start=1):
+            ax.errorbar(k, values.mean(), yerr=values.std(), color="k", capsize=3)
+        ax.set_xticks(range(1, len(agents) + 1), [AGENT_SHORT[a] for a in agents])
+        ax.set_title(f"{world}")
+        ax.set_ylabel("Fréchet distance to the optimal path (m)")
+    fig.suptitle("Fig. 3: trajectories of trials 1-24 against the greedy optimal path")
+    fig.tight_layout()
+    path = results.figures_dir / "fig3_frechet.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _circular_background() -> tuple[FloatArray, Any]:
+    from neurorl.robot import circular_maze, circular_maze_map
+
+    centres = circular_maze("deterministic", goal=None).state_coords
+    assert centres is not None
+    return centres, circular_maze_map()
+
+
+def figure_6(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) -> list[Path]:
+    """Fig. 6: max_a Q / max Q on the Voronoi cells after trials 1, 2, 25 and 26, per agent.
+
+    Over each map: the trial's trajectory (dashed) and the states updated in its replay phase
+    (dots sized by their number of updates).
+    """
+    from neurorl.robot.drawing import draw_state_path, draw_voronoi_map
+
+    q_values = results.table("q_values")
+    trajectories = results.table("trajectories")
+    replayed = results.table("replayed")
+    centres, occupancy = _circular_background()
+    goals = tuple(config.get("goals", (22, 4)))
+    switch = int(config.get("switch_trial", 25))
+    paths = []
+    for world in sorted(set(trials["world"])):
+        who = representative_individual(trials, world, switch)
+        agents = _agents(trials[trials["world"] == world])
+        shown = sorted(set(q_values["trial"]))
+        fig, axes = plt.subplots(len(agents), len(shown), figsize=(3 * len(shown), 3 * len(agents)),
+                                 squeeze=False)  # fmt: skip
+        for i, agent in enumerate(agents):
+            for j, trial in enumerate(shown):
+                ax = axes[i][j]
+                key = (q_values["world"] == world) & (q_values["agent"] == agent)
+                rows = q_values[
+                    key & (q_values["individual"] == who) & (q_values["trial"] == trial)
+                ]
+                values = rows.sort_values("state")["max_q"].to_numpy()
+                top = values.max()
+                draw_voronoi_map(ax, centres, values / (top if top > 0 else 1.0),
+                                 occupancy_map=occupancy, vmin=0.0, vmax=1.0,
+                                 resolution=VORONOI_RESOLUTION,
+                                 markers={35: "lime", goals[int(trial >= switch)]: "red"})  # fmt: skip
+                t = trajectories
+                path = t[(t["world"] == world) & (t["agent"] == agent) & (t["individual"] == who)
+                         & (t["trial"] == trial)].sort_values("step")["state"]  # fmt: skip
+                draw_state_path(ax, centres, path.to_numpy())
+                r = replayed
+                rep = r[(r["world"] == world) & (r["agent"] == agent) & (r["individual"] == who)
+                        & (r["trial"] == trial)].groupby("state")["updates"].sum()  # fmt: skip
+                if len(rep):
+                    xy = centres[rep.index.to_numpy()]
+                    ax.scatter(xy[:, 0], xy[:, 1], s=4 + 30 * rep / rep.max(), color="magenta",
+                               alpha=0.7, zorder=3)  # fmt: skip
+                ax.set_xticks([])
+                ax.set_yticks([])
+                if i == 0:
+                    ax.set_title(f"after trial {trial + 1}", fontsize=9)
+                if j == 0:
+                    ax.set_ylabel(AGENT_LABELS[agent], fontsize=8)
+        fig.suptitle(f"Fig. 6, {world} world, individual {who}: max_a Q / max Q")
+        fig.tight_layout()
+        out = results.figures_dir / f"fig6_q_propagation_{world}.png"
+        fig.savefig(out, dpi=100)
+        plt.close(fig)
+        paths.append(out)
+    return paths
+
+
+def figure_2a_10(results: ResultsDir) -> list[Path]:
+    """Fig. 2A (the 36 cells, start and goals) and Fig. 10 (Eq. 5 entropy per state).
+
+    Fig. 10A is the circular maze (both worlds); Fig. 10B the real arena of experiment 3.
+    """
+    from neurorl.robot import circular_maze
+    from neurorl.robot.drawing import draw_voronoi_map
+
+    centres, occupancy = _circular_background()
+    fig, ax = plt.subplots(figsize=(5, 5))
+    draw_voronoi_map(ax, centres, None, occupancy_map=occupancy, state_labels=True,
+                     markers={35: "lime", 22: "red", 4: "orange"})  # fmt: skip
+    ax.set_title("Fig. 2A: 36 states; start 35 (green), goals 22 then 4")
+    fig.tight_layout()
+    fig2 = results.figures_dir / "fig2a_circular_maze.png"
+    fig.savefig(fig2, dpi=110)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.5))
+    for ax, world in zip(axes, ("stochastic", "deterministic"), strict=True):
+        entropy = circular_maze(world, goal=None).entropy  # type: ignore[arg-type]
+        draw_voronoi_map(ax, centres, entropy, occupancy_map=occupancy, vmin=0.0, vmax=2.0,
+                         cmap="magma", colorbar_label="H_env(s) (bits)")  # fmt: skip
+        ax.set_title(f"Fig. 10A: Eq. 5 entropy, {world} world\n(max {entropy.max():.2f} bits)",
+                     fontsize=10)  # fmt: skip
+    fig.tight_layout()
+    fig10 = results.figures_dir / "fig10a_entropy.png"
+    fig.savefig(fig10, dpi=110)
+    plt.close(fig)
+    return [fig2, fig10, _figure_10b(results)]
+
+
+def _figure_10b(results: ResultsDir) -> Path:
+    """Fig. 10B: Eq. 5 entropy of experiment 3's real arena (its data rows, no teleport)."""
+    from neurorl.robot import realistic_world, realistic_world_map
+    from neurorl.robot.drawing import draw_voronoi_map
+
+    arena = realistic_world(teleport=False)
+    assert arena.state_coords is not None
+    entropy = arena.entropy
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    draw_voronoi_map(ax, arena.state_coords, entropy, occupancy_map=realistic_world_map(),
+                     vmin=0.0, vmax=max(2.0, float(entropy.max())), cmap="magma",
+                     colorbar_label="H_env(s) (bits)", state_labels=True)  # fmt: skip
+    ax.set_title(f"Fig. 10B: Eq. 5 entropy, real arena\n(max {entropy.max():.2f} bits)",
+                 fontsize=10)  # fmt: skip
+    fig.tight_layout()
+    path = results.figures_dir / "fig10b_entropy_real_arena.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def circular_figures(results: ResultsDir) -> list[Path]:
+    """All figures of experiment 2 from the saved tables."""
+    config = _config(results)
+    trials = results.table("trials")
+    paths = figure_5(results, trials, config)
+    stats_table = window_statistics(trials, _windows(config))
+    stats_table.to_csv(results.figures_dir / "fig5_window_statistics.csv", index=False)
+    if len(set(trials["world"])) == 2:
+        distances = frechet_table(results.table("trajectories"), trials, config)
+        frechet_tests(distances).to_csv(results.figures_dir / "fig3_kruskal.csv", index=False)
+        paths.append(figure_3(results, distances))
+    paths += figure_6(results, trials, config)
+    paths += figure_2a_10(results)
+    return paths
+
+
+def _medians_text(stats_table: pd.DataFrame, world: str, window: str) -> str:
+    rows = stats_table[(stats_table["world"] == world) & (stats_table["window"] == window)]
+    return ", ".join(f"{r['agent']} {float(r['median']):.1f}" for r in rows.to_dict("records"))
+
+
+VORONOI_RESOLUTION = 0.02
+"""Raster step (m) of the small Voronoi maps of Fig. 6 (the arena is 2.6 m wide)."""
+
+MIN_INDIVIDUALS_FOR_TESTS = 100
+"""Below the paper's 100 individuals per agent the significance claims are "undecided": at 50
+individuals some of the paper's comparisons already flip from seed to seed (see the docs)."""
+
+
+def _decided(verdict: bool, n_individuals: int) -> bool | None:
+    return verdict if n_individuals >= MIN_INDIVIDUALS_FOR_TESTS else None
+
+
+def circular_claims(results: ResultsDir) -> list[ClaimDict]:
+    """Section 3.2 findings checked on the saved tables (medians of individual window means).
+
+    With fewer than :data:`MIN_INDIVIDUALS_FOR_TESTS` individuals (``--quick``) the tests are
+    still computed and shown, but the verdicts are "undecided".
+    """
+    config = _config(results)
+    trials = results.table("trials")
+    n_ind = int(trials.groupby(["world", "agent"])["individual"].nunique().min())
+    windows = _windows(config)
+    start, _, after, _ = windows
+    table = window_statistics(trials, windows)
+    fig = "fig5_learning_curves_{}.png"
+    claims: list[ClaimDict] = []
+    replays = ("mf-backward", "mf-shuffled", "mb-prioritized-sweeping")
+    for world in sorted(set(trials["world"])):
+        for label in (start, after):
+            means = window_means(trials, world, windows[label])
+            if "mf-no-replay" not in means:
+                continue
+            base = means["mf-no-replay"]
+            for agent in (a for a in replays if a in means):
+                p = _mann_whitney(means[agent], base, "less")
+                claims.append({
+                    "claim": f"{world} world, trials {label}: {AGENT_LABELS[agent]} learns a "
+                    "short path faster than MF no replay (Fig. 5)",
+                    "measured": f"median of individual means {np.median(means[agent]):.1f} vs "
+                    f"{np.median(base):.1f}; one-sided Mann-Whitney p = {p:.2g}",
+                    "holds": _decided(bool(p < 0.05), n_ind),
+                    "figure": fig.format(world),
+                })  # fmt: skip
+    if "stochastic" in set(trials["world"]):
+        means = window_means(trials, "stochastic", windows[after])
+        ps = "mb-prioritized-sweeping"
+        if ps in means:
+            others = [a for a in means if a != ps]
+            p_ps = {a: _mann_whitney(means[ps], means[a], "less") for a in others}
+            claims.append({
+                "claim": f"stochastic world, trials {after}: MB prioritized sweeping adapts "
+                "fastest after the reward moves (Fig. 5B)",
+                "measured": f"medians: {_medians_text(table, 'stochastic', after)}; one-sided "
+                "p of PS < other: " + ", ".join(f"{a} {v:.2g}" for a, v in p_ps.items()),
+                "holds": _decided(
+                    all(np.median(means[ps]) < np.median(means[a]) for a in others)
+                    and all(p_ps[a] < 0.05 for a in others),
+                    n_ind,
+                ),
+                "figure": fig.format("stochastic"),
+            })  # fmt: skip
+    for world in sorted(set(trials["world"])):
+        for label in windows:
+            claims.append({
+                "claim": f"{world} world, trials {label}: window medians (for comparison with "
+                "the published per-trial numbers)",
+                "measured": _medians_text(table, world, label),
+                "holds": None,
+                "figure": fig.format(world),
+            })  # fmt: skip
+    if len(set(trials["world"])) == 2:
+        tests = frechet_tests(frechet_table(results.table("trajectories"), trials, config))
+        for row in tests.to_dict("records"):
+            det, sto, p_kw = (float(row[k]) for k in ("mean_deterministic", "mean_stochastic",
+                                                      "kruskal_p"))  # fmt: skip
+            claims.append({
+                "claim": f"{AGENT_LABELS[str(row['agent'])]}: the Fréchet distances to the optimal "
+                "path differ between the deterministic and the stochastic world (Fig. 3, "
+                "Kruskal-Wallis; the paper finds the stochastic ones generally larger)",
+                "measured": f"mean Fréchet distance {det:.3f} m (deterministic) vs {sto:.3f} m "
+                f"(stochastic), p = {p_kw:.2g}; "
+                + ("larger" if sto > det else "smaller") + " in the stochastic world",
+                "holds": _decided(bool(p_kw < 0.05), n_ind),
+                "figure": "fig3_frechet.png",
+            })  # fmt: skip
+    return claims
+
+
+# --- the alpha sweep ---------------------------------------------------------------------------
+
+
+def alpha_criterion(sweep: pd.DataFrame) -> pd.DataFrame:
+    r"""Eq. 6: :math:`\overline{action}_{det}(\alpha) + \overline{action}_{stoch}(\alpha)`.
+
+    ``action(alpha)`` is the mean number of actions over all trials, individuals and agents.
+    """
+    per_world = sweep.groupby(["alpha", "world"])["mean_actions"].mean().unstack("world")
+    per_world["criterion"] = per_world.sum(axis=1)
+    return per_world.reset_index()
+
+
+def _best_alpha(criterion: pd.DataFrame) -> float:
+    alphas = criterion["alpha"].to_numpy(dtype=np.float64)
+    return float(alphas[int(np.argmin(criterion["criterion"].to_numpy(dtype=np.float64)))])
+
+
+def alpha_sweep_figures(results: ResultsDir) -> list[Path]:
+    """Fig. 4A (mean actions per agent against alpha) and 4B (the Eq. 6 criterion)."""
+    sweep = results.table("alpha_sweep")
+    criterion = alpha_criterion(sweep)
+    best = _best_alpha(criterion)
+    worlds = sorted(set(sweep["world"]))
+    fig, axes = plt.subplots(1, len(worlds) + 1, figsize=(5 * (len(worlds) + 1), 4), squeeze=False)
+    for ax, world in zip(axes[0], worlds, strict=False):
+        for agent in _agents(sweep):
+            d = sweep[(sweep["world"] == world) & (sweep["agent"] == agent)]
+            m = d.groupby("alpha")["mean_actions"].mean()
+            ax.plot(m.index, m, "o-", color=AGENT_COLOURS[agent], label=AGENT_LABELS[agent])
+        ax.set_xlabel("alpha")
+        ax.set_ylabel("mean # actions per trial")
+        ax.set_title(f"Fig. 4A, {world} world")
+    axes[0][0].legend(fontsize=8)
+    ax = axes[0][-1]
+    ax.plot(criterion["alpha"], criterion["criterion"], "ko-")
+    ax.axvline(best, color="r", ls="--", label=f"alpha_best = {best:.1f}")
+    ax.set_xlabel("alpha")
+    ax.set_ylabel("action_det + action_stoch (Eq. 6)")
+    ax.set_title("Fig. 4B")
+    ax.legend()
+    fig.tight_layout()
+    path = results.figures_dir / "fig4_alpha_sweep.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+def alpha_sweep_claims(results: ResultsDir) -> list[ClaimDict]:
+    """Eq. 6 selects alpha = 0.8 (Table 2)."""
+    sweep = results.table("alpha_sweep")
+    criterion = alpha_criterion(sweep)
+    best = _best_alpha(criterion)
+    n_ind = int(sweep.groupby(["alpha", "world", "agent"])["individual"].nunique().min())
+    values = ", ".join(f"{a:.1f}: {c:.1f}" for a, c in zip(criterion["alpha"],
+                                                          criterion["criterion"], strict=True))  # fmt: skip
+    return [{
+        "claim": "Eq. 6 selects alpha = 0.8 (Fig. 4B, Table 2)",
+        "measured": f"alpha_best = {best:.1f}; criterion per alpha: {values}",
+        "holds": _decided(bool(abs(best - 0.8) <= 0.1 + 1e-9), n_ind),
+        "figure": "fig4_alpha_sweep.png",
+    }]  # fmt: skip
