@@ -17,6 +17,7 @@ setup: $(STAMP)
 # The main job: every reproduction in its quick form (see docs/scaling.md for the full scale).
 demo: setup
 	$(BIN)/neurorl reproduce lectures --quick --out results/demo/lectures
+	$(BIN)/neurorl reproduce massi2022 --quick --out results/demo/massi2022
 	@echo "figures: results/demo/*/*/figures/  report: results/demo/*/report.md"
 
 lint: setup

@@ -75,15 +75,17 @@ def _run_all(
         results = run_experiment(exp, config, exp_dir, seed=seed, executor=executor, resume=resume)
         sections.append(f"\n## {exp.name}\n\n{exp.description}\n")
         claims = exp.claims(results) if exp.claims is not None else []
+        shown: set[str] = set()
         for claim in claims:
             verdict = {True: "holds", False: "does NOT hold", None: "undecided"}[claim.holds]
             summary.append((exp.name, claim.claim, verdict))
             sections.append(
                 f"\n**Claim.** {claim.claim}\n\n**Measured.** {claim.measured} (**{verdict}**)\n"
             )
-            if claim.figure:
+            if claim.figure and claim.figure not in shown:
+                # each figure once, under the first claim it supports
+                shown.add(claim.figure)
                 sections.append(f"\n![{claim.figure}]({exp.name}/figures/{claim.figure})\n")
-        shown = {c.figure for c in claims}
         for fig in sorted(results.figures_dir.glob("*.png")):
             if fig.name not in shown:
                 sections.append(f"\n![{fig.name}]({exp.name}/figures/{fig.name})\n")
