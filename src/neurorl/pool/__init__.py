@@ -1,0 +1,7 @@
+"""The billiards (pool) task: shot physics, simulated participants, recordings and the MDP.
+
+Modules: :mod:`~neurorl.pool.physics` (event-driven shot engine), :mod:`~neurorl.pool.participants`
+(the visuomotor-rotation study protocol and learners), :mod:`~neurorl.pool.dataset` (the
+versioned Parquet recording layout and its validating loader), :mod:`~neurorl.pool.mdp` (hitting
+time, windows, states, actions and the offline dataset) and :mod:`~neurorl.pool.analysis`.
+"""
