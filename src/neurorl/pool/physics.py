@@ -487,6 +487,8 @@ def simulate(
         now += dt
         for k, b in enumerate(balls):
             _advance(b, motions[k], dt, physics)
+            acc, remaining, ending = motions[k]
+            motions[k] = (acc, remaining - dt, ending)
         if kind == BALL_BALL:
             contact = contact or (now, *((balls[i].pos + balls[j].pos) * 0.5))
         changed = _apply_event(balls, kind, i, j, lines, table, physics)
