@@ -223,23 +223,43 @@ def validate_frame(
     step = np.diff(time, prepend=np.nan)
     inside = np.arange(len(frame)) != first_row
     suspicious |= inside & ((step <= 0) | (step > gap_factor / sample_rate))
-    for name in ("group", "block", "success", "rotation_deg"):
-        column = frame[name].to_numpy()
-        changed = column != column[first_row]
-        if changed.any():
-            for k in np.unique(run[changed]):
-                problems.append(
-                    Problem(
-                        *keys[k],
-                        "inconsistent-label",
-                        f"column {name!r} changes within the trial (from {column[starts[k]]!r} to {column[starts[k] : ends[k]][changed[starts[k] : ends[k]]][0]!r})",
-                    )
-                )
+    problems += _label_problems(frame, keys, starts, ends, run)
     for k in np.unique(run[suspicious]):
         lo, hi = starts[k], ends[k]
         problems += _time_problems(keys[k], time[lo:hi], sample_rate, gap_factor)
         problems += _value_problems(keys[k], values[lo:hi].astype(np.float64))
     return problems
+
+
+def _label_problems(
+    frame: pd.DataFrame,
+    keys: list[tuple[int, int]],
+    starts: np.ndarray,
+    ends: np.ndarray,
+    run: np.ndarray,
+) -> list[Problem]:
+    """Per-trial labels (group, block, success, rotation) must be constant within a trial."""
+    out = []
+    for name in ("group", "block", "success", "rotation_deg"):
+        column = frame[name].to_numpy()
+        changed = column != column[starts[run]]
+        for k in np.unique(run[changed]):
+            chunk = column[starts[k] : ends[k]]
+            other = chunk[chunk != chunk[0]][0]
+            out.append(
+                Problem(
+                    *keys[k],
+                    "inconsistent-label",
+                    f"column {name!r} changes within the trial "
+                    f"(from {_plain(chunk[0])!r} to {_plain(other)!r})",
+                )
+            )
+    return out
+
+
+def _plain(value: Any) -> Any:
+    """A numpy scalar as a plain Python value (for messages)."""
+    return value.item() if isinstance(value, np.generic) else value
 
 
 def _time_problems(
