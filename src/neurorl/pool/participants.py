@@ -424,7 +424,7 @@ def record_study(
             t, values, t_contact, hit = record_shot(shot, config.layout, rec, style, rng)
             times.append(t)
             tracked.append(values)
-            truth.append(_truth_row(config, shot, t_contact, hit))
+            truth.append(_truth_row(shot, t_contact, hit, style))
     truth_frame = pd.DataFrame(truth)
     n_shots = len(truth)
     columns: dict[str, Any] = {
@@ -445,7 +445,9 @@ def record_study(
     return pd.DataFrame(columns), truth_frame
 
 
-def _truth_row(config: StudyConfig, shot: Shot, t_contact: float, hit: int) -> dict[str, Any]:
+def _truth_row(
+    shot: Shot, t_contact: float, hit: int, style: tuple[float, float, float]
+) -> dict[str, Any]:
     return {
         "participant": shot.participant,
         "group": GROUPS[shot.participant % 2],
@@ -461,6 +463,9 @@ def _truth_row(config: StudyConfig, shot: Shot, t_contact: float, hit: int) -> d
         "target_direction_error_deg": shot.outcome.target_direction_error,
         "contact_time": t_contact,
         "hit_sample": hit,
+        "cue_elevation_deg": style[0],
+        "backswing": style[1],
+        "stroke_frequency": style[2],
     }
 
 
