@@ -21,7 +21,9 @@ def synthetic_trial(hit, theta_deg, accel, n=60, elevation_deg=5.0, contact_frac
     speed_at_contact = 1.2
     s = speed_at_contact * tau + 0.5 * accel * tau**2
     front = ball0 - RADIUS * unit + s[:, None] * unit
-    ball = np.where((tau > 0)[:, None], ball0 + 2.0 * np.clip(tau, 0, None)[:, None] * unit * [1, 0, 1], ball0)
+    ball = np.where(
+        (tau > 0)[:, None], ball0 + 2.0 * np.clip(tau, 0, None)[:, None] * unit * [1, 0, 1], ball0
+    )
     vel = np.where((tau > 0)[:, None], 2.0 * unit * [1, 0, 1], 0.0)
     back = front - 1.2 * unit
     target = np.tile([-0.21, 0.85, 0.54], (n, 1))
@@ -29,11 +31,11 @@ def synthetic_trial(hit, theta_deg, accel, n=60, elevation_deg=5.0, contact_frac
     return np.concatenate([ball, vel, target, corner, front, back, front - back], axis=1)
 
 
-def synthetic_frame(specs, participant=0):
+def synthetic_frame(specs, participant=0, n=60):
     """Recording table of synthetic trials, specs = [(hit, theta, accel, success), ...]."""
     parts = []
     for trial, (hit, theta, accel, success) in enumerate(specs, start=1):
-        values = synthetic_trial(hit, theta, accel)
+        values = synthetic_trial(hit, theta, accel, n=n)
         n = len(values)
         frame = pd.DataFrame(values.astype(np.float32), columns=list(TRACKED_COLUMNS))
         frame.insert(0, "participant", participant)

@@ -32,7 +32,9 @@ def test_simulated_recording_round_trips_clean(frame, tmp_path):
     assert len(loaded.frame) == len(frame)
     np.testing.assert_array_equal(loaded.frame["cueposfront_x"], frame["cueposfront_x"])
     # physically sensible: balls at table height, |cuedir| = cue length, 20 shots
-    assert np.isin(loaded.frame["cueballpos_y"].astype(float).round(3), [0.85, 0.75]).all()  # 0.75: pocketed
+    assert np.isin(
+        loaded.frame["cueballpos_y"].astype(float).round(3), [0.85, 0.75]
+    ).all()  # 0.75: pocketed
     norm = np.linalg.norm(loaded.frame[["cuedir_x", "cuedir_y", "cuedir_z"]].to_numpy(), axis=1)
     assert np.allclose(norm, 1.2, atol=5e-3)  # tracker noise 0.5 mm per marker
     assert loaded.frame.groupby(["participant", "trial"]).ngroups == 20
@@ -72,10 +74,19 @@ def test_problems_are_reported_by_trial(frame, tmp_path):
     assert "participant 0 trial 4: nan-run: column 'cueposback_x'" in message
     assert "(30, 4)" in message
     assert "participant 1 trial 5: impossible-value: column 'targetballpos_z' = 55" in message
-    assert "participant 0 trial 6: inconsistent-label: column 'success' changes within the trial (from False to True)" in message
+    assert (
+        "participant 0 trial 6: inconsistent-label: column 'success' changes within the trial (from False to True)"
+        in message
+    )
     report = _load(frame, tmp_path, strict=False)
     kinds = sorted({p.kind for p in report.problems})
-    assert kinds == ["gap", "impossible-value", "inconsistent-label", "nan-run", "non-monotonic-time"]
+    assert kinds == [
+        "gap",
+        "impossible-value",
+        "inconsistent-label",
+        "nan-run",
+        "non-monotonic-time",
+    ]
     # the repeated time stamp is also followed by a two-sample gap
     assert [p.kind for p in report.problems if p.trial == 2] == ["non-monotonic-time", "gap"]
     assert len(report.problems) == 6

@@ -15,14 +15,22 @@ from neurorl.pool.mdp import (
     impulse_force,
     split_dataset,
 )
-from neurorl.pool.participants import RecorderConfig, StudyConfig, record_study, simulate_study, stroke_displacement
+from neurorl.pool.participants import (
+    RecorderConfig,
+    StudyConfig,
+    record_study,
+    simulate_study,
+    stroke_displacement,
+)
 from neurorl.pool.physics import BallPhysics
 
 SPECS = [(40 + k % 7, 100.0 + 3 * k, 2.0 + 0.5 * k, k % 2 == 0) for k in range(10)]
 
 
 def _recordings(tmp_path, specs=SPECS):
-    path = write_recordings(synthetic_frame(specs), tmp_path / "recordings.parquet", {"sample_rate_hz": RATE})
+    path = write_recordings(
+        synthetic_frame(specs), tmp_path / "recordings.parquet", {"sample_rate_hz": RATE}
+    )
     return load_recordings(path)
 
 
@@ -36,7 +44,12 @@ def test_detect_hit_on_synthetic_shots(contact_frac):
 def test_cue_angle_quadrant_and_report_example():
     # the report's §3.2 example cuedir gives its printed ~103 degrees only with atan2(z, x)
     assert cue_angle(np.array([-0.27, -0.15, 1.16])) == pytest.approx(103.10, abs=0.01)
-    assert cue_angle(np.array([[1.0, 0, 0], [0, 0, 1.0], [-1.0, 0, 0], [0, 0, -1.0]])).tolist() == [0.0, 90.0, 180.0, -90.0]
+    assert cue_angle(np.array([[1.0, 0, 0], [0, 0, 1.0], [-1.0, 0, 0], [0, 0, -1.0]])).tolist() == [
+        0.0,
+        90.0,
+        180.0,
+        -90.0,
+    ]
 
 
 def test_impulse_force_of_uniform_acceleration_is_a_over_rate():
@@ -59,7 +72,9 @@ def test_build_mdp_recovers_known_hits_and_actions(tmp_path):
         assert ep.terminations.tolist() == [False] * 34 + [True]
         assert not ep.truncations.any()
         # the state at the hit has the cue ball moving, the one before has it at rest
-        assert np.all(ep.observations[29, 3:6] == 0) and np.linalg.norm(ep.observations[30, 3:6]) > 1.0
+        assert (
+            np.all(ep.observations[29, 3:6] == 0) and np.linalg.norm(ep.observations[30, 3:6]) > 1.0
+        )
 
 
 def test_planar_variant_failure_reward_and_round_trip(tmp_path):
@@ -78,7 +93,9 @@ def test_planar_variant_failure_reward_and_round_trip(tmp_path):
 
 def test_split_is_stratified_and_normaliser_uses_train_only(tmp_path):
     specs = [(40, 100.0 + k, 3.0, True) for k in range(20)]  # blocks of 5 shots
-    dataset, _ = build_mdp(_recordings(tmp_path, specs), MDPConfig(test_fraction=0.2, n_before=5, n_after=2))
+    dataset, _ = build_mdp(
+        _recordings(tmp_path, specs), MDPConfig(test_fraction=0.2, n_before=5, n_after=2)
+    )
     train, test = split_dataset(dataset)
     assert (train.n_episodes, test.n_episodes) == (16, 4)
     assert sorted(ep.metadata["block"] for ep in test.episodes) == [1, 2, 3, 4]
@@ -92,9 +109,13 @@ def test_leave_participants_out_split(tmp_path):
 
     frames = [synthetic_frame(SPECS[:4], participant=p) for p in range(5)]
     path = write_recordings(pd.concat(frames, ignore_index=True), tmp_path / "r.parquet", {})
-    dataset, _ = build_mdp(load_recordings(path), MDPConfig(split_unit="participant", n_before=3, n_after=2))
+    dataset, _ = build_mdp(
+        load_recordings(path), MDPConfig(split_unit="participant", n_before=3, n_after=2)
+    )
     _, test = split_dataset(dataset)
-    assert {ep.metadata["participant"] for ep in test.episodes} == {test.episodes[0].metadata["participant"]}
+    assert {ep.metadata["participant"] for ep in test.episodes} == {
+        test.episodes[0].metadata["participant"]
+    }
     assert test.n_episodes == 4
 
 
@@ -115,9 +136,18 @@ def test_simulated_shots_match_their_truth():
         force = impulse_force(tracked[:, 12:15], tracked[:, 18:21], RATE)
         tau = np.arange(n) / RATE - row["contact_time"]
         phys = BallPhysics()
-        s = stroke_displacement(tau, row["cue_speed"], row["backswing"], row["stroke_frequency"], rec, phys.mass / phys.cue_mass)
+        s = stroke_displacement(
+            tau,
+            row["cue_speed"],
+            row["backswing"],
+            row["stroke_frequency"],
+            rec,
+            phys.mass / phys.cue_mass,
+        )
         expected = RATE * (s[2:] - 2 * s[1:-1] + s[:-2])
-        np.testing.assert_allclose(force[1:-1][hit - 30 : hit + 5], expected[hit - 30 : hit + 5], atol=2e-4)
+        np.testing.assert_allclose(
+            force[1:-1][hit - 30 : hit + 5], expected[hit - 30 : hit + 5], atol=2e-4
+        )
 
 
 def test_bad_files_give_clear_errors(tmp_path):
@@ -134,7 +164,9 @@ def test_bad_files_give_clear_errors(tmp_path):
     recs = load_recordings(write_recordings(still, tmp_path / "s.parquet", {}))
     dataset, report = build_mdp(recs, MDPConfig(n_before=3, n_after=2))
     assert dataset.n_episodes == 2
-    assert len(report.skipped) == 1 and report.skipped[0].startswith("participant 0 trial 2: the cue ball never starts moving")
+    assert len(report.skipped) == 1 and report.skipped[0].startswith(
+        "participant 0 trial 2: the cue ball never starts moving"
+    )
     with pytest.raises(HitNotFoundError, match="window"):
         build_mdp(recs, MDPConfig(n_before=55, n_after=2))
     with pytest.raises(ValueError, match="test_fraction"):

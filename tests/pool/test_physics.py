@@ -22,7 +22,9 @@ def test_energy_never_increases_on_random_shots():
     layout = Layout()
     for _ in range(60):
         angle = layout.ghost_ball_angle() + rng.uniform(-40, 40)
-        outcome = shoot(layout, angle, rng.uniform(0.3, 4.0), follow=rng.uniform(-0.6, 0.6), t_min=3.0)
+        outcome = shoot(
+            layout, angle, rng.uniform(0.3, 4.0), follow=rng.uniform(-0.6, 0.6), t_min=3.0
+        )
         energies = np.array(outcome.result.energies)
         assert np.all(np.diff(energies) <= 1e-12 * energies[0])
         assert energies[-1] < energies[0]
@@ -40,7 +42,9 @@ def test_sliding_then_rolling_matches_closed_form():
 
 def test_rolling_ball_stops_after_v2_over_2_mu_g():
     v = 0.5
-    result = simulate(np.array([[0.2, -1.0]]), np.array([[0.0, v]]), np.array([[0.0, v]]), t_max=20.0)
+    result = simulate(
+        np.array([[0.2, -1.0]]), np.array([[0.0, v]]), np.array([[0.0, v]]), t_max=20.0
+    )
     final = result.positions(0, np.array([100.0]))[0]
     assert final[1] - (-1.0) == pytest.approx(v**2 / (2 * PHYS.mu_roll * PHYS.gravity))
 
@@ -49,7 +53,9 @@ def test_cushion_rebound_keeps_tangent_and_scales_normal():
     table = Table()
     start = np.array([[0.2, 0.0]])
     # rolling towards the x_min rail at 45 degrees, well away from any pocket
-    result = simulate(start, np.array([[-0.6, 0.6]]), np.array([[-0.6, 0.6]]), table=table, t_max=1.0)
+    result = simulate(
+        start, np.array([[-0.6, 0.6]]), np.array([[-0.6, 0.6]]), table=table, t_max=1.0
+    )
     cushion = [e for e in result.events if e[1] == "cushion"]
     assert len(cushion) == 1
     t_hit = cushion[0][0]
@@ -68,12 +74,21 @@ def test_collision_angles_follow_equal_mass_rule(e_ball):
     # cue ball moving +z; target offset so that the line of centres is 30 degrees off the path
     target = np.array([0.2 + 2 * r * math.sin(cut), 0.0])
     cue = np.array([0.2, -0.3])
-    result = simulate(np.array([cue, target]), np.array([[0.0, 1.5], [0.0, 0.0]]), table=Table(), physics=physics, t_max=0.3)
+    result = simulate(
+        np.array([cue, target]),
+        np.array([[0.0, 1.5], [0.0, 0.0]]),
+        table=Table(),
+        physics=physics,
+        t_max=0.3,
+    )
     t_col = next(e[0] for e in result.events if e[1] == "ball_ball")
     v_in = result.velocities(0, np.array([t_col - 1e-9]))[0]
     v_cue = result.velocities(0, np.array([t_col + 1e-9]))[0]
     v_obj = result.velocities(1, np.array([t_col + 1e-9]))[0]
-    p_cue, p_obj = result.positions(0, np.array([t_col]))[0], result.positions(1, np.array([t_col]))[0]
+    p_cue, p_obj = (
+        result.positions(0, np.array([t_col]))[0],
+        result.positions(1, np.array([t_col]))[0],
+    )
     normal = (p_obj - p_cue) / np.linalg.norm(p_obj - p_cue)
     # the object ball leaves along the line of centres with (1+e)/2 of the normal speed
     assert v_obj[0] * normal[1] - v_obj[1] * normal[0] == pytest.approx(0.0, abs=1e-9)

@@ -10,7 +10,11 @@ from typing import Annotated
 import typer
 
 COMMAND_NAME = "pool"
-app = typer.Typer(help="The billiards (pool) task: simulate, build-mdp, analyse.", no_args_is_help=True, add_completion=False)
+app = typer.Typer(
+    help="The billiards (pool) task: simulate, build-mdp, analyse.",
+    no_args_is_help=True,
+    add_completion=False,
+)
 
 
 def _fail(message: str) -> None:
@@ -42,7 +46,9 @@ def simulate(
         "study": dataclasses.asdict(config),
         "recorder": dataclasses.asdict(recorder),
     }
-    path = write_recordings(frame, out / "recordings.parquet", json.loads(json.dumps(meta, default=str)))
+    path = write_recordings(
+        frame, out / "recordings.parquet", json.loads(json.dumps(meta, default=str))
+    )
     truth.to_parquet(out / "shots.parquet", index=False)
     (out / "config.json").write_text(json.dumps(meta, indent=2, default=str))
     rate = truth.groupby("block")["success"].mean().round(2).to_dict()
@@ -57,8 +63,12 @@ def build_mdp(
     n_before: Annotated[int, typer.Option(help="samples before the hit (report: 30, or 3)")] = 30,
     n_after: Annotated[int, typer.Option(help="samples after the hit (report: 5, or 2)")] = 5,
     planar: Annotated[bool, typer.Option(help="drop the vertical axis (14-dim states)")] = False,
-    failure_reward: Annotated[float, typer.Option(help="terminal reward of a failed shot (0 or -1)")] = 0.0,
-    normalisation: Annotated[str, typer.Option(help="minmax, standard or none (fitted on train)")] = "minmax",
+    failure_reward: Annotated[
+        float, typer.Option(help="terminal reward of a failed shot (0 or -1)")
+    ] = 0.0,
+    normalisation: Annotated[
+        str, typer.Option(help="minmax, standard or none (fitted on train)")
+    ] = "minmax",
     split_unit: Annotated[str, typer.Option(help="shot (stratified) or participant")] = "shot",
     test_fraction: Annotated[float, typer.Option(help="test fraction")] = 0.2,
     seed: Annotated[int, typer.Option(help="split seed")] = 0,
@@ -84,8 +94,12 @@ def build_mdp(
     except (RecordingError, HitNotFoundError, ValueError) as exc:
         _fail(str(exc))
         return
-    typer.echo(f"dataset: {path} ({report.n_episodes} episodes of {n_before + n_after} steps, state dim {dataset.observation_dim})")
-    typer.echo(f"train/test: {dataset.metadata['n_train']}/{dataset.metadata['n_test']}; skipped {len(report.skipped)} trial(s)")
+    typer.echo(
+        f"dataset: {path} ({report.n_episodes} episodes of {n_before + n_after} steps, state dim {dataset.observation_dim})"
+    )
+    typer.echo(
+        f"train/test: {dataset.metadata['n_train']}/{dataset.metadata['n_test']}; skipped {len(report.skipped)} trial(s)"
+    )
     for line in report.skipped[:10]:
         typer.echo(f"  skipped {line}")
 
@@ -105,7 +119,9 @@ def analyse(
         _fail(str(exc))
         return
     for row in summary["ttests"]:
-        typer.echo(f"theta t-test at frame {row['frame']:+d}: t = {row['t']:.3f}, p = {row['p']:.3g}")
+        typer.echo(
+            f"theta t-test at frame {row['frame']:+d}: t = {row['t']:.3f}, p = {row['p']:.3g}"
+        )
     typer.echo(f"best adaptation model by AIC: {summary['best_model']}")
     for fig in summary["figures"]:
         typer.echo(f"figure: {fig}")

@@ -12,6 +12,7 @@ r"""Analyses of pool recordings: action profiles around the hit and adaptation c
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -151,7 +152,7 @@ def fit_adaptation(curves: pd.DataFrame, blocks: tuple[int, int] = (4, 9)) -> pd
         part = curve[(curve["block"] >= blocks[0]) & (curve["block"] <= blocks[1])]
         x = (part["trial"] - part["trial"].min()).to_numpy(float)
         y = part["mean"].to_numpy(float)
-        fits = {
+        fits: dict[str, tuple[Callable[..., np.ndarray], tuple[float, ...]]] = {
             "linear": (_linear, (y[0], 0.0)),
             "exponential": (_exponential, (y[-1], y[0] - y[-1], 0.05)),
         }
@@ -219,7 +220,7 @@ def plot_adaptation(
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4))
-    models = {"linear": _linear, "exponential": _exponential}
+    models: dict[str, Callable[..., np.ndarray]] = {"linear": _linear, "exponential": _exponential}
     for group, curve in curves.groupby("group", observed=True):
         line = ax.plot(curve["trial"], curve["mean"], ".", ms=3, label=f"{group}-based")[0]
         part = curve[(curve["block"] >= blocks[0]) & (curve["block"] <= blocks[1])]

@@ -99,10 +99,6 @@ class Recordings:
     problems: tuple[Problem, ...] = ()
     """Validation findings (empty for a clean file)."""
 
-    def trials(self) -> pd.core.groupby.DataFrameGroupBy:  # type: ignore[type-arg]
-        """The samples grouped by ``(participant, trial)``."""
-        return self.frame.groupby(["participant", "trial"], sort=False)
-
 
 def write_recordings(frame: pd.DataFrame, path: str | Path, metadata: dict[str, Any]) -> Path:
     """Write ``frame`` (the columns of :data:`COLUMNS`) as a schema-v1 Parquet file."""
@@ -246,9 +242,11 @@ def _label_problems(
         for k in np.unique(run[changed]):
             chunk = column[starts[k] : ends[k]]
             other = chunk[chunk != chunk[0]][0]
+            participant, trial = keys[int(k)]
             out.append(
                 Problem(
-                    *keys[k],
+                    participant,
+                    trial,
                     "inconsistent-label",
                     f"column {name!r} changes within the trial "
                     f"(from {_plain(chunk[0])!r} to {_plain(other)!r})",

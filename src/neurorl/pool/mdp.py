@@ -162,7 +162,8 @@ def detect_hit(
 
 def cue_angle(cuedir: np.ndarray) -> np.ndarray:
     r"""Cue angle :math:`\theta = \operatorname{atan2}(\mathrm{cuedir}_z, \mathrm{cuedir}_x)` in degrees, ``(..., 3) -> (...)``."""
-    return np.degrees(np.arctan2(cuedir[..., 2], cuedir[..., 0]))
+    angle: np.ndarray = np.degrees(np.arctan2(cuedir[..., 2], cuedir[..., 0]))
+    return angle
 
 
 def cue_speed_along_axis(
@@ -202,12 +203,13 @@ def shot_episode(
     if config.planar:
         window = window.reshape(len(window), 7, 3)[:, :, [0, 2]].reshape(len(window), 14)
     n_steps = last - first
-    rewards = np.zeros(n_steps)
+    rewards = np.zeros(n_steps, dtype=np.float32)
     rewards[-1] = 1.0 if success else config.failure_reward
     terminal = np.zeros(n_steps, dtype=bool)
     terminal[-1] = True
+    actions = np.stack([theta, force], axis=1).astype(np.float32)
     return Episode(
-        window, np.stack([theta, force], axis=1), rewards, terminal, np.zeros(n_steps, dtype=bool)
+        window.astype(np.float32), actions, rewards, terminal, np.zeros(n_steps, dtype=bool)
     )
 
 

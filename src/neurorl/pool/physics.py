@@ -271,8 +271,10 @@ class ShotResult:
         if derivative:
             vel = v0 + acc * dt
             moving = (times >= starts[0]) & (times - starts[index] < dur)
-            return np.where(moving[:, None], vel, 0.0)
-        return r0 + v0 * dt + 0.5 * acc * dt * dt
+            out: FloatArray = np.where(moving[:, None], vel, 0.0)
+            return out
+        position: FloatArray = r0 + v0 * dt + 0.5 * acc * dt * dt
+        return position
 
 
 def strike(
