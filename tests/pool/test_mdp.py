@@ -180,3 +180,23 @@ def test_hit_needs_the_cue_tip_at_the_ball():
     with pytest.raises(HitNotFoundError, match="closest"):
         detect_hit(trial[:, 0:3], trial[:, 12:15], RATE)
     assert math.isfinite(RATE)
+
+
+def test_state_to_simulator_round_trip(small_study, tmp_path):
+    """An agent-facing check: a recorded shot, replayed from its MDP state, gives its outcome."""
+    from neurorl.pool.mdp import cue_speed_before_hit, layout_from_observation
+    from neurorl.pool.physics import Layout, execute_action
+
+    frame, truth = small_study
+    path = write_recordings(frame, tmp_path / "r.parquet", {"sample_rate_hz": RATE})
+    dataset, _ = build_mdp(load_recordings(path), MDPConfig(n_before=30, n_after=5))
+    for ep, (_, row) in zip(dataset.episodes, truth.iterrows(), strict=True):
+        layout = layout_from_observation(ep.observations[0], dataset.observation_names)
+        assert layout.cue_ball == pytest.approx(Layout().cue_ball, abs=1e-6)
+        assert layout.pocket == 0
+        theta = float(ep.actions[30, 0])  # the cue angle at the hit sample
+        assert theta == pytest.approx(row["cue_angle_deg"], abs=0.2)  # drift + tracker noise
+        speed = cue_speed_before_hit(ep.observations, dataset.observation_names, hit_step=30)
+        assert 0.7 * row["cue_speed"] < speed < 1.1 * row["cue_speed"]
+        exact = execute_action(layout, row["cue_angle_deg"], row["cue_speed"], row["rotation_deg"])
+        assert exact == row["success"]

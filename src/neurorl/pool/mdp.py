@@ -30,13 +30,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
 
 from neurorl.offline import Episode, Normalizer, OfflineDataset
 from neurorl.pool.dataset import AXES, VARIABLES, Recordings, trial_arrays
+from neurorl.pool.physics import Layout
 
 ENV_ID = "neurorl/pool-shot-v0"
 
@@ -320,3 +321,57 @@ def _jsonable(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return str(value)
     return value
+
+
+def layout_from_observation(
+    observation: np.ndarray, observation_names: Sequence[str], base: Layout | None = None
+) -> Layout:
+    """The :class:`~neurorl.pool.physics.Layout` of an MDP state (3-D or planar).
+
+    Cue-ball and target-ball positions come from the state; the target pocket is the pocket of
+    ``base.table`` nearest to ``cornerpos``. For agents (issue 10): combine with
+    :func:`neurorl.pool.physics.execute_action` to score an (angle, speed) action from a state.
+    """
+    base = base or Layout()
+    index = {name: i for i, name in enumerate(observation_names)}
+    try:
+        pick = [
+            observation[index[f"{v}_{a}"]]
+            for v in ("cueballpos", "targetballpos", "cornerpos")
+            for a in ("x", "z")
+        ]
+    except KeyError as exc:
+        raise ValueError(
+            f"observation_names lack {exc.args[0]!r}; need cueballpos/targetballpos/cornerpos x and z"
+        ) from exc
+    cue, target, corner = (
+        (float(pick[0]), float(pick[1])),
+        (float(pick[2]), float(pick[3])),
+        np.array(pick[4:6], dtype=float),
+    )
+    pocket = int(np.argmin(np.linalg.norm(base.table.pocket_centres() - corner, axis=1)))
+    return replace(base, cue_ball=cue, target_ball=target, pocket=pocket)
+
+
+def cue_speed_before_hit(
+    observations: np.ndarray,
+    observation_names: Sequence[str],
+    hit_step: int,
+    sample_rate: float = 90.0,
+) -> float:
+    """Cue-tip speed along the cue (m/s) between steps ``hit_step - 2`` and ``hit_step - 1`` of a window.
+
+    The last interval wholly before the contact: an estimate of the impact speed :math:`V_0` for
+    :func:`neurorl.pool.physics.execute_action` (the cue still accelerates, so it is a slight
+    under-estimate).
+    """
+    index = {name: i for i, name in enumerate(observation_names)}
+    axes = [a for a in AXES if f"cueposfront_{a}" in index]
+    front = observations[:, [index[f"cueposfront_{a}"] for a in axes]].astype(np.float64)
+    cuedir = observations[:, [index[f"cuedir_{a}"] for a in axes]].astype(np.float64)
+    if not 2 <= hit_step < len(observations):
+        raise ValueError(f"hit_step must be in [2, {len(observations)}), got {hit_step}")
+    speeds = cue_speed_along_axis(
+        front[hit_step - 2 : hit_step], cuedir[hit_step - 2 : hit_step], sample_rate
+    )
+    return float(speeds[1])
