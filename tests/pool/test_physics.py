@@ -68,7 +68,7 @@ def test_cushion_rebound_keeps_tangent_and_scales_normal():
 
 @pytest.mark.parametrize("e_ball", [1.0, 0.95])
 def test_collision_angles_follow_equal_mass_rule(e_ball):
-    physics = BallPhysics(e_ball=e_ball)
+    physics = BallPhysics(e_ball=e_ball, ball_friction=(0.0, 0.0, 0.0))
     r = physics.radius
     cut = math.radians(30.0)
     # cue ball moving +z; target offset so that the line of centres is 30 degrees off the path
@@ -100,6 +100,34 @@ def test_collision_angles_follow_equal_mass_rule(e_ball):
     if e_ball == 1.0:
         assert cos_angle == pytest.approx(0.0, abs=1e-6)
     assert abs(math.degrees(math.acos(normal @ np.array([0.0, 1.0]))) - 30.0) < 1e-6
+
+
+def test_throw_keeps_the_equal_mass_rule_within_tolerance():
+    """With ball friction (default) the object ball is thrown by < 3 degrees off the line of
+    centres, and the balls separate at 90 +- 5 degrees for cuts of 30-60 degrees (e_b = 0.95)."""
+    physics = BallPhysics()
+    r = physics.radius
+    for cut_deg in (30.0, 45.0, 60.0):
+        cut = math.radians(cut_deg)
+        target = np.array([0.2 + 2 * r * math.sin(cut), 0.0])
+        result = simulate(
+            np.array([[0.2, -0.3], target]),
+            np.array([[0.0, 1.5], [0.0, 0.0]]),
+            physics=physics,
+            t_max=0.3,
+        )
+        t_col = next(e[0] for e in result.events if e[1] == "ball_ball")
+        v_cue = result.velocities(0, np.array([t_col + 1e-9]))[0]
+        v_obj = result.velocities(1, np.array([t_col + 1e-9]))[0]
+        line = target - result.positions(0, np.array([t_col]))[0]
+        throw = math.degrees(
+            math.acos(v_obj @ line / (np.linalg.norm(v_obj) * np.linalg.norm(line)))
+        )
+        separation = math.degrees(
+            math.acos(v_cue @ v_obj / (np.linalg.norm(v_cue) * np.linalg.norm(v_obj)))
+        )
+        assert 0.0 < throw < 3.0
+        assert abs(separation - 90.0) < 5.0
 
 
 def _straight_layout(distance_to_pocket=0.3, cue_behind=0.5):
@@ -142,6 +170,8 @@ def test_strike_speed_and_natural_roll():
 def test_bad_inputs_raise_clear_errors():
     with pytest.raises(ValueError, match="e_ball"):
         BallPhysics(e_ball=1.5)
+    with pytest.raises(ValueError, match="ball_friction"):
+        BallPhysics(ball_friction=(-0.1, 0.0, 0.0))
     with pytest.raises(ValueError, match="not on the table"):
         Layout(cue_ball=(5.0, 0.0))
     with pytest.raises(ValueError, match="positions and velocities"):

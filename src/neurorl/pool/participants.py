@@ -18,11 +18,13 @@ between two feedback groups:
   is added to the aim, kept after a success (exploration is not switched off) and enlarged after a
   failure, and a successful deviation is retained,
 
-  .. math:: \text{aim}_{k+1} = \text{aim}_k + \alpha\, r_k\, \eta_k, \qquad
+  .. math:: \text{aim}_{k+1} = \text{aim}_k + r_k\,\operatorname{clip}(\alpha\,\eta_k, \pm\Delta), \qquad
             \sigma_{k+1} = \sigma_\text{success} \text{ if } r_k = 1 \text{ else } \sigma_\text{failure}.
 
-  Successes are rare far from the rotated solution and more frequent near it, which gives the
-  slow, linear-like group adaptation of report Fig. 2.3.
+  The bounded change per success :math:`\Delta` (a deviation from Therrien et al., whose
+  update is unbounded) makes the progress per success independent of the remaining error, which
+  gives the slow, linear-like group adaptation of report Fig. 2.3; without it the group curve
+  is exponential-like.
 
 Every participant also has motor noise (angle SD, speed CV), an aim bias and a preferred cue speed;
 all parameters are drawn per participant from the population distributions in
@@ -77,12 +79,14 @@ class StudyConfig:
     """Error-based learner: mean and SD of the error sensitivity B."""
     error_perception_sd: float = 0.5
     """Error-based learner: SD of the perceived direction error (degrees)."""
-    explore_after_failure: tuple[float, float] = (1.9, 0.3)
+    explore_after_failure: tuple[float, float] = (2.5, 0.3)
     """Reward-based learner: mean and SD of the exploration SD after a failure (degrees)."""
     explore_after_success: tuple[float, float] = (0.6, 0.15)
     """Reward-based learner: mean and SD of the exploration SD kept after a success (degrees)."""
     reward_rate: tuple[float, float] = (0.8, 0.1)
     """Reward-based learner: mean and SD of the fraction alpha of a successful exploration kept."""
+    reward_max_step: float = 0.3
+    """Reward-based learner: largest aim change after one success, Delta (degrees)."""
 
     def __post_init__(self) -> None:
         for name in ("n_participants", "n_blocks", "trials_per_block"):
@@ -94,6 +98,8 @@ class StudyConfig:
                 f"StudyConfig.perturbed_blocks={self.perturbed_blocks} must satisfy "
                 f"1 <= first <= last <= n_blocks={self.n_blocks}"
             )
+        if self.reward_max_step <= 0:
+            raise ValueError(f"StudyConfig.reward_max_step must be > 0, got {self.reward_max_step}")
         if self.aim_bias_sd < 0 or self.speed_cv < 0 or self.error_perception_sd < 0:
             raise ValueError("StudyConfig: aim_bias_sd, speed_cv, error_perception_sd must be >= 0")
 
@@ -138,6 +144,8 @@ class Participant:
     """Exploration SD after a success (reward group, degrees)."""
     reward_rate: float
     """alpha, the fraction of a successful exploration kept (reward group)."""
+    reward_max_step: float
+    """Delta, the largest aim change after one success (reward group, degrees)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -185,6 +193,7 @@ def draw_participants(config: StudyConfig, rng: np.random.Generator) -> list[Par
                 explore_after_failure=_positive_normal(rng, config.explore_after_failure, 0.2),
                 explore_after_success=_positive_normal(rng, config.explore_after_success, 0.05),
                 reward_rate=float(np.clip(rng.normal(*config.reward_rate), 0.05, 1.0)),
+                reward_max_step=config.reward_max_step,
             )
         )
     return people
@@ -222,7 +231,8 @@ def simulate_participant(
             correction = person.retention * correction - person.error_rate * error
         else:
             if success:
-                aim += person.reward_rate * exploration
+                step = person.reward_rate * exploration
+                aim += float(np.clip(step, -person.reward_max_step, person.reward_max_step))
             explore_sd = person.explore_after_success if success else person.explore_after_failure
         shots.append(
             Shot(person.index, trial, block, rotation, intended, executed, speed, success, outcome)

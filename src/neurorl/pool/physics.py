@@ -18,12 +18,15 @@ Physics (the standard cue-sport model, e.g. Leckie & Greenspan 2005, also used b
   direction :math:`\hat u` is constant and sliding ends after :math:`\tau_s = 2|u|/(7\mu_s g)`.
 * **Rolling** (:math:`u = 0`): :math:`\dot v = -\mu_r g \hat v` until rest after
   :math:`\tau_r = |v|/(\mu_r g)`.
-* **Ball-ball** (equal masses, frictionless contact, restitution :math:`e_b`): the normal
-  velocity components become :math:`v_{1n}' = \tfrac{1-e_b}2 v_{1n} + \tfrac{1+e_b}2 v_{2n}` and
-  symmetrically; tangential components and spins are kept. With :math:`e_b = 1` and a resting
-  target the two balls leave at 90 degrees (the equal-mass rule).
-* **Cushions**: the normal velocity is reversed and scaled by :math:`e_c`; the tangential velocity
-  and the spin are kept.
+* **Ball-ball** (equal masses, restitution :math:`e_b`): the normal velocity components become
+  :math:`v_{1n}' = \tfrac{1-e_b}2 v_{1n} + \tfrac{1+e_b}2 v_{2n}` and symmetrically. With a
+  frictionless contact (:math:`\mu_b = 0`), tangential components and spins are kept, and with
+  :math:`e_b = 1` a resting target and the cue ball leave at 90 degrees (the equal-mass rule).
+  The default ball friction (speed-dependent, Alciatore's fit) adds cut-induced throw (see
+  :func:`_collide`), which turns the object ball by up to about 2 degrees; it reproduces
+  pooltool's object-ball directions within 0.05 degrees on the report layout.
+* **Cushions**: the normal velocity is reversed and scaled by :math:`e_c`; optional Coulomb
+  friction :math:`\mu_c` slows the tangential velocity (see :func:`_bounce`); the spin is kept.
 * **Pockets**: a cushion is absent over each pocket mouth. A ball is pocketed when its centre
   crosses a corner pocket's mouth line (45 degrees across the corner, through the jaw points) or a
   cushion-nose line (only reachable through a mouth).
@@ -32,8 +35,12 @@ Every segment of motion has constant acceleration, so each event time is a root 
 degree 2 for lines, degree 4 for a ball pair. The energy
 :math:`E = \sum_i \tfrac12 m |v_i|^2 + \tfrac15 m |q_i|^2` can only decrease.
 
-Deviations from pooltool: no vertical (side) spin, no cushion-spin interaction, no throw, jaws are
-straight cut lines rather than modelled cushion segments.
+Deviations from pooltool (Kiefl 2024; Han 2005 cushions): no side spin (vertical-axis spin is
+neither tracked nor created), no cushion height or cushion-spin interaction (frictionless
+rebound by default), and pockets are cut lines through straight jaws rather than rounded jaws,
+facings and capture circles. Against pooltool 0.6 the pot / no-pot decision agrees on about
+94.5 % of a 505-shot grid concentrated on the pot boundaries of the report layout
+(``benchmarks/pool.py``); the disagreements are shots that graze a jaw.
 """
 
 from __future__ import annotations
@@ -79,11 +86,23 @@ class BallPhysics:
     """Ball-ball coefficient of restitution (1 = elastic)."""
     e_cushion: float = 0.85
     """Cushion coefficient of restitution (normal component)."""
+    ball_friction: tuple[float, float, float] = (9.951e-3, 0.108, 1.088)
+    r"""Ball-ball friction :math:`\mu_b(s) = a + b\,e^{-c s}` of the contact slip speed s (m/s),
+    as (a, b, c): Alciatore's fit to measured throw (TP A-14), as in pooltool; (0, 0, 0) makes
+    the contact frictionless."""
+    mu_cushion: float = 0.0
+    """Ball-cushion friction coefficient (0, the default, is a frictionless rebound: it agreed
+    best with pooltool's cushion model on the benchmark grid)."""
 
     def __post_init__(self) -> None:
         for name in ("radius", "mass", "cue_mass", "mu_slide", "mu_roll", "gravity"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"BallPhysics.{name} must be > 0, got {getattr(self, name)}")
+        if self.mu_cushion < 0 or min(self.ball_friction) < 0:
+            raise ValueError(
+                f"BallPhysics: mu_cushion and ball_friction must be >= 0, got "
+                f"{self.mu_cushion} and {self.ball_friction}"
+            )
         for name in ("e_ball", "e_cushion"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"BallPhysics.{name} must be in [0, 1], got {getattr(self, name)}")
@@ -95,8 +114,8 @@ class Table:
 
     The default is a 7-ft table (playing area 0.9906 x 1.9812 m, pooltool's default), long axis
     along ``z``, placed so that its ``(x_min, z_max)`` corner is the report's example corner
-    position (-0.31, 0.65). Mouth widths follow WPA specifications (corner 4.5-4.625 in, side
-    5-5.125 in).
+    position (-0.31, 0.65). The pocket geometry is pooltool 0.6's default (its corner pocket
+    width 0.118 m is the WPA 4.5-4.625 in corner mouth, side 0.137 m).
     """
 
     x_min: float = -0.31
@@ -107,10 +126,12 @@ class Table:
     """Near (head) cushion nose (m)."""
     z_max: float = 0.65
     """Far (foot) cushion nose (m)."""
-    corner_mouth: float = 0.116
-    """Corner pocket mouth width between the jaw points (m)."""
-    side_mouth: float = 0.130
-    """Side pocket mouth width (m); side pockets sit at the middle of the long (z) rails."""
+    corner_mouth: float = 0.1287
+    """Corner mouth width between the cushion-nose ends (m): 0.091 m along each rail, the geometry
+    of pooltool 0.6's default table (its 0.118 m WPA pocket width is measured at the jaw tips)."""
+    side_mouth: float = 0.1511
+    """Side mouth width between the cushion-nose ends (m, pooltool 0.6); side pockets sit at the
+    middle of the long (z) rails."""
     side_pockets: bool = True
     """Whether the two side pockets exist."""
 
@@ -158,7 +179,7 @@ class Table:
         return np.array(pts, dtype=np.float64)
 
     def mouth_intervals(self, axis: int, radius: float) -> list[tuple[float, float]]:
-        """Intervals of the other coordinate where a ball centre meets no cushion (rails normal to ``axis``).
+        """Intervals of the other coordinate where a ball centre meets no rail (rails normal to ``axis``).
 
         A ball entering a corner mouth at 45 degrees clears the jaw points when its centre passes
         the mouth line at least ``radius`` from each point, i.e. within ``jaw - radius / sqrt 2``
@@ -394,15 +415,12 @@ def _quadratic_roots(a: float, b: float, c: float) -> list[float]:
     return sorted(((-b - sq) / (2 * a), (-b + sq) / (2 * a)))
 
 
-def _pair_time(
-    b1: _Ball, a1: FloatArray, b2: _Ball, a2: FloatArray, horizon: float, radius: float
+def _contact_time(
+    d: FloatArray, w: FloatArray, a: FloatArray, horizon: float, contact: float
 ) -> float:
-    """First time the two balls touch while approaching (inf if not within ``horizon``)."""
-    d = b2.pos - b1.pos
-    w = b2.vel - b1.vel
-    a = a2 - a1
+    """First time ``|d + w t + a t^2 / 2|`` falls to ``contact`` while closing (inf if none)."""
     reach = float(np.hypot(*w)) * horizon + 0.5 * float(np.hypot(*a)) * horizon * horizon
-    gap = float(np.hypot(*d)) - 2 * radius
+    gap = float(np.hypot(*d)) - contact
     if gap > reach or (gap <= 0 and float(d @ w) >= 0):
         return math.inf
     coeffs = [
@@ -410,7 +428,7 @@ def _pair_time(
         float(w @ a),
         float(w @ w) + float(d @ a),
         2.0 * float(d @ w),
-        float(d @ d) - 4.0 * radius * radius,
+        float(d @ d) - contact * contact,
     ]
     return _first_root(coeffs, horizon)
 
@@ -545,7 +563,13 @@ def _next_event(
             if motions[i][1] == math.inf and motions[j][1] == math.inf:
                 continue
             horizon_ij = min(best[0], motions[i][1], motions[j][1])
-            t = _pair_time(bi, motions[i][0], bj, motions[j][0], horizon_ij, physics.radius)
+            t = _contact_time(
+                bj.pos - bi.pos,
+                bj.vel - bi.vel,
+                motions[j][0] - motions[i][0],
+                horizon_ij,
+                2.0 * physics.radius,
+            )
             if t < best[0]:
                 best = (t, BALL_BALL, i, j)
     return best
@@ -583,23 +607,61 @@ def _apply_event(
     elif kind == ROLL_STOP:
         ball.vel, ball.spin = np.zeros(2), np.zeros(2)
     elif kind == CUSHION:
-        normal = np.array(lines[j].normal)
-        ball.vel = ball.vel - (1.0 + physics.e_cushion) * float(ball.vel @ normal) * normal
+        _bounce(ball, np.array(lines[j].normal), physics)
     elif kind == POCKET:
         centres = table.pocket_centres()
         ball.pocket = int(np.argmin(np.hypot(*(centres - ball.pos).T)))
         ball.vel, ball.spin = np.zeros(2), np.zeros(2)
     elif kind == BALL_BALL:
-        other = balls[j]
-        normal = other.pos - ball.pos
-        normal /= float(np.hypot(*normal))
-        v1n, v2n = float(ball.vel @ normal), float(other.vel @ normal)
-        e = physics.e_ball
-        ball.vel = ball.vel + (0.5 * (1 - e) * v1n + 0.5 * (1 + e) * v2n - v1n) * normal
-        other.vel = other.vel + (0.5 * (1 + e) * v1n + 0.5 * (1 - e) * v2n - v2n) * normal
-        other.moved = True
+        _collide(ball, balls[j], physics)
         return [i, j]
     return [i]
+
+
+def _bounce(ball: _Ball, normal: FloatArray, physics: BallPhysics) -> None:
+    r"""Cushion rebound: :math:`v_n' = -e_c v_n`, and Coulomb friction on the tangential part.
+
+    The tangential impulse is :math:`\min(\mu_c (1 + e_c) m |v_n|, \tfrac27 m |v_t|)` (2/7: the
+    impulse that makes a sphere's contact point stick); the side spin it creates is neglected.
+    """
+    v_n = float(ball.vel @ normal)
+    tangential = ball.vel - v_n * normal
+    speed_t = float(np.hypot(*tangential))
+    ball.vel = ball.vel - (1.0 + physics.e_cushion) * v_n * normal
+    if speed_t > _EPS_SPEED and physics.mu_cushion > 0:
+        loss = min(physics.mu_cushion * (1.0 + physics.e_cushion) * abs(v_n), 2.0 / 7.0 * speed_t)
+        ball.vel = ball.vel - loss * tangential / speed_t
+
+
+def _collide(ball: _Ball, other: _Ball, physics: BallPhysics) -> None:
+    r"""Equal-mass collision: restitution along the line of centres, then cut-induced throw.
+
+    The contact slips at :math:`s = v_t - \hat z\,(q_1 + q_2)\cdot n` (tangential relative
+    velocity plus the vertical slip of the top/back spins). Friction :math:`\mu_b` gives the
+    tangential impulse :math:`J = \min(\mu_b(|s|) J_n, m|s|/7)` against :math:`s` (7/m: the
+    slip change per unit impulse of two solid spheres); only its horizontal part is applied, the
+    side spin it creates and the vertical impulse are neglected (energy can only decrease).
+    """
+    normal = other.pos - ball.pos
+    normal /= float(np.hypot(*normal))
+    v1n, v2n = float(ball.vel @ normal), float(other.vel @ normal)
+    e = physics.e_ball
+    relative = ball.vel - other.vel
+    tangential = relative - float(relative @ normal) * normal
+    ball.vel = ball.vel + (0.5 * (1 - e) * v1n + 0.5 * (1 + e) * v2n - v1n) * normal
+    other.vel = other.vel + (0.5 * (1 + e) * v1n + 0.5 * (1 - e) * v2n - v2n) * normal
+    other.moved = True
+    vertical_slip = -float((ball.spin + other.spin) @ normal)
+    slip = math.sqrt(float(tangential @ tangential) + vertical_slip**2)
+    a, b, c = physics.ball_friction
+    mu = a + b * math.exp(-c * slip)
+    if mu == 0.0 or slip < _EPS_SPEED:
+        return
+    normal_impulse_per_mass = 0.5 * (1 + e) * (v1n - v2n)
+    friction = min(mu * normal_impulse_per_mass, slip / 7.0)
+    change = friction * tangential / slip
+    ball.vel = ball.vel - change
+    other.vel = other.vel + change
 
 
 @dataclass(frozen=True, slots=True)
