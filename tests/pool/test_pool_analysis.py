@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import RATE, synthetic_frame
+from pool_helpers import RATE, synthetic_frame
 
 from neurorl.pool.analysis import (
     action_profiles,

@@ -2,7 +2,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import RATE, synthetic_frame, synthetic_trial
+from pool_helpers import RATE, synthetic_frame, synthetic_trial
 
 from neurorl.offline import OfflineDataset
 from neurorl.pool.dataset import RecordingError, load_recordings, write_recordings
