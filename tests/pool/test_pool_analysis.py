@@ -71,6 +71,11 @@ def test_aic_picks_the_generating_model():
     assert best == {"exp": "exponential", "lin": "linear"}
     exp_fit = fits[(fits["group"] == "exp") & (fits["model"] == "exponential")]["params"].item()
     assert exp_fit[2] == pytest.approx(1 / 8.0, rel=0.2)
+    assert fits[fits["best"]]["delta_aic"].tolist() == [0.0, 0.0]
+    tau = fits[(fits["group"] == "exp") & (fits["model"] == "exponential")][
+        "time_constant_trials"
+    ].item()
+    assert tau == pytest.approx(8.0, rel=0.2)
 
 
 def test_analyse_the_simulated_study_writes_figures(small_study, tmp_path):

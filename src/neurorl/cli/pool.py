@@ -123,5 +123,10 @@ def analyse(
             f"theta t-test at frame {row['frame']:+d}: t = {row['t']:.3f}, p = {row['p']:.3g}"
         )
     typer.echo(f"best adaptation model by AIC: {summary['best_model']}")
+    for group, delta in summary["aic_linear_minus_exponential"].items():
+        tau = summary["exponential_time_constant_trials"][group]
+        typer.echo(
+            f"  {group}: AIC(linear) - AIC(exponential) = {delta:.1f}; exponential time constant {tau:.1f} trials"
+        )
     for fig in summary["figures"]:
         typer.echo(f"figure: {fig}")

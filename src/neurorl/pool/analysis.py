@@ -7,6 +7,8 @@ r"""Analyses of pool recordings: action profiles around the hit and adaptation c
 * Report Fig. 2.3: the cue-ball direction across trials per feedback group, relative to each
   participant's baseline mean, with a linear and an exponential model fitted to the perturbation
   trials and compared by :math:`\mathrm{AIC} = n \ln(\mathrm{RSS}/n) + 2k` (Gaussian errors).
+  The exponential's time constant is reported too: one much longer than the 150 perturbation
+  trials means a quasi-linear curve even where the exponential wins by a few AIC points.
 """
 
 from __future__ import annotations
@@ -178,6 +180,14 @@ def fit_adaptation(curves: pd.DataFrame, blocks: tuple[int, int] = (4, 9)) -> pd
         "model"
     ]
     table["best"] = table["model"] == table["group"].map(best)
+    table["delta_aic"] = table["aic"] - table.groupby("group")["aic"].transform("min")
+    # an exponential whose time constant exceeds the fitted span is indistinguishable from a line
+    table["time_constant_trials"] = [
+        1.0 / fit["params"][2]
+        if fit["model"] == "exponential" and fit["params"][2] > 0
+        else math.nan
+        for _, fit in table.iterrows()
+    ]
     return table
 
 
@@ -263,8 +273,12 @@ def analyse(
     curves.to_csv(out / "adaptation_curves.csv", index=False)
     fits.to_csv(out / "adaptation_fits.csv", index=False)
     figures = [*plot_profiles(summary, out), plot_adaptation(curves, fits, out, perturbed_blocks)]
+    exponential = fits[fits["model"] == "exponential"].set_index("group")
+    linear = fits[fits["model"] == "linear"].set_index("group")
     return {
         "ttests": tests.to_dict("records"),
         "best_model": fits[fits["best"]].set_index("group")["model"].to_dict(),
+        "aic_linear_minus_exponential": (linear["aic"] - exponential["aic"]).to_dict(),
+        "exponential_time_constant_trials": exponential["time_constant_trials"].to_dict(),
         "figures": [str(f) for f in figures],
     }

@@ -277,8 +277,9 @@ class RecorderConfig:
     """The contact comes up to this much earlier (uniformly), so the hit sample varies."""
     post_hit_s: float = 0.7
     """Recorded time after the contact (s); >= 40 samples for Figs 3.2-3.3."""
-    tracker_noise: float = 0.0005
-    """SD of the cue-marker measurement noise (m); the virtual balls are exact."""
+    tracker_noise: float = 0.0002
+    """SD of the cue-marker measurement noise (m; optical motion capture: ~0.1-0.3 mm); the
+    virtual balls are exact."""
     ball_height: float = 0.85
     """World y of the ball centres (m; report example 0.85)."""
     corner_height: float = 0.83
