@@ -3,5 +3,6 @@
 Modules: :mod:`~neurorl.pool.physics` (event-driven shot engine), :mod:`~neurorl.pool.participants`
 (the visuomotor-rotation study protocol and learners), :mod:`~neurorl.pool.dataset` (the
 versioned Parquet recording layout and its validating loader), :mod:`~neurorl.pool.mdp` (hitting
-time, windows, states, actions and the offline dataset) and :mod:`~neurorl.pool.analysis`.
+time, windows, states, actions and the offline dataset), :mod:`~neurorl.pool.analysis` and
+:mod:`~neurorl.pool.env` (a one-shot Gymnasium environment over the engine).
 """
