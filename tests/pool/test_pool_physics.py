@@ -49,21 +49,42 @@ def test_rolling_ball_stops_after_v2_over_2_mu_g():
     assert final[1] - (-1.0) == pytest.approx(v**2 / (2 * PHYS.mu_roll * PHYS.gravity))
 
 
-def test_cushion_rebound_keeps_tangent_and_scales_normal():
+def _rail_bounce(physics):
     table = Table()
-    start = np.array([[0.2, 0.0]])
     # rolling towards the x_min rail at 45 degrees, well away from any pocket
     result = simulate(
-        start, np.array([[-0.6, 0.6]]), np.array([[-0.6, 0.6]]), table=table, t_max=1.0
+        np.array([[0.2, 0.0]]),
+        np.array([[-0.6, 0.6]]),
+        np.array([[-0.6, 0.6]]),
+        table=table,
+        physics=physics,
+        t_max=1.0,
     )
     cushion = [e for e in result.events if e[1] == "cushion"]
     assert len(cushion) == 1
     t_hit = cushion[0][0]
+    assert result.positions(0, np.array([t_hit]))[0][0] == pytest.approx(table.x_min + PHYS.radius)
     before = result.velocities(0, np.array([t_hit - 1e-9]))[0]
     after = result.velocities(0, np.array([t_hit + 1e-9]))[0]
-    assert after[0] == pytest.approx(-PHYS.e_cushion * before[0], rel=1e-6)
+    return before, after, result
+
+
+def test_frictionless_cushion_restitution_along_the_raised_contact():
+    """Han's contact sits above the centre: without friction the horizontal normal speed becomes
+    -v_n ((1 + e) cos^2 theta - 1), sin theta = h / R - 1, and the tangential speed is kept."""
+    physics = BallPhysics(mu_cushion=0.0)
+    before, after, _ = _rail_bounce(physics)
+    sin_t = physics.cushion_height / physics.radius - 1.0
+    factor = (1 + physics.e_cushion) * (1 - sin_t**2) - 1
+    assert after[0] == pytest.approx(-factor * before[0], rel=1e-6)
     assert after[1] == pytest.approx(before[1], rel=1e-6)
-    assert result.positions(0, np.array([t_hit]))[0][0] == pytest.approx(table.x_min + PHYS.radius)
+
+
+def test_cushion_friction_slows_the_tangential_speed_and_loses_energy():
+    before, after, result = _rail_bounce(BallPhysics())
+    assert after[0] > 0 and 0 < after[1] < before[1]
+    energies = np.array(result.energies)
+    assert np.all(np.diff(energies) <= 1e-12)
 
 
 @pytest.mark.parametrize("e_ball", [1.0, 0.95])

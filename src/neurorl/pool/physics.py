@@ -25,26 +25,27 @@ Physics (the standard cue-sport model, e.g. Leckie & Greenspan 2005, also used b
   The default ball friction (speed-dependent, Alciatore's fit) adds cut-induced throw (see
   :func:`_collide`), which turns the object ball by up to about 2 degrees; it reproduces
   pooltool's object-ball directions within 0.05 degrees on the report layout.
-* **Cushions**: the normal velocity is reversed and scaled by :math:`e_c`; optional Coulomb
-  friction :math:`\mu_c` slows the tangential velocity (see :func:`_bounce`); the spin is kept.
-* **Pockets**: a cushion is absent over each pocket mouth. A ball is pocketed when its centre
-  crosses a corner pocket's mouth line (45 degrees across the corner, through the jaw points) or a
-  cushion-nose line (only reachable through a mouth).
+* **Cushions** (Han 2005, as in pooltool): the nose touches the ball above its centre; the
+  normal impulse with restitution :math:`e_c` and Coulomb friction :math:`\mu_c` at that
+  contact change the velocity and the spin (see :func:`_bounce`).
+* **Pockets** (pooltool 0.6's default geometry): the rails end at the jaw points; rounded jaws
+  (circles) and straight facings lead into each pocket; a ball is pocketed when its centre enters
+  the pocket's capture circle.
 
 Every segment of motion has constant acceleration, so each event time is a root of a polynomial:
-degree 2 for lines, degree 4 for a ball pair. The energy
+degree 2 for lines, degree 4 for a ball pair or a circle (closed form on straight paths). The energy
 :math:`E = \sum_i \tfrac12 m |v_i|^2 + \tfrac15 m |q_i|^2` can only decrease.
 
-Deviations from pooltool (Kiefl 2024; Han 2005 cushions): no side spin (vertical-axis spin is
-neither tracked nor created), no cushion height or cushion-spin interaction (frictionless
-rebound by default), and pockets are cut lines through straight jaws rather than rounded jaws,
-facings and capture circles. Against pooltool 0.6 the pot / no-pot decision agrees on about
-94.5 % of a 505-shot grid concentrated on the pot boundaries of the report layout
-(``benchmarks/pool.py``); the disagreements are shots that graze a jaw.
+Deviations from pooltool (Kiefl 2024): no side spin (vertical-axis spin is neither tracked nor
+created; its effect on throw and cushion rebounds is lost), and the vertical velocity from a
+cushion impulse is dropped. On a 505-shot grid concentrated on the pot boundaries of the report
+layout the pot / no-pot decision agrees with pooltool 0.6 on 95.8 % of the shots
+(``benchmarks/pool.py``).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -54,14 +55,16 @@ from numpy.typing import NDArray
 FloatArray = NDArray[np.float64]
 _EPS_TIME = 1e-9
 _EPS_SPEED = 1e-9
+_CIRCLE = 1000  # event indices >= this refer to jaw / pocket circles
 
 # event kinds
-STRIKE, SLIDE_ROLL, ROLL_STOP, BALL_BALL, CUSHION, POCKET = (
+STRIKE, SLIDE_ROLL, ROLL_STOP, BALL_BALL, CUSHION, JAW, POCKET = (
     "strike",
     "slide_roll",
     "roll_stop",
     "ball_ball",
     "cushion",
+    "jaw",
     "pocket",
 )
 
@@ -90,9 +93,10 @@ class BallPhysics:
     r"""Ball-ball friction :math:`\mu_b(s) = a + b\,e^{-c s}` of the contact slip speed s (m/s),
     as (a, b, c): Alciatore's fit to measured throw (TP A-14), as in pooltool; (0, 0, 0) makes
     the contact frictionless."""
-    mu_cushion: float = 0.0
-    """Ball-cushion friction coefficient (0, the default, is a frictionless rebound: it agreed
-    best with pooltool's cushion model on the benchmark grid)."""
+    mu_cushion: float = 0.2
+    """Ball-cushion friction coefficient (pooltool 0.6: 0.2; 0 = frictionless rebound)."""
+    cushion_height: float = 0.64 * 2 * 0.028575
+    """Height of the cushion nose above the cloth (m; pooltool 0.6: 0.64 ball diameters)."""
 
     def __post_init__(self) -> None:
         for name in ("radius", "mass", "cue_mass", "mu_slide", "mu_roll", "gravity"):
@@ -102,6 +106,10 @@ class BallPhysics:
             raise ValueError(
                 f"BallPhysics: mu_cushion and ball_friction must be >= 0, got "
                 f"{self.mu_cushion} and {self.ball_friction}"
+            )
+        if not self.radius <= self.cushion_height < 2 * self.radius:
+            raise ValueError(
+                f"BallPhysics.cushion_height must be in [radius, 2 radius), got {self.cushion_height}"
             )
         for name in ("e_ball", "e_cushion"):
             if not 0.0 <= getattr(self, name) <= 1.0:
@@ -115,7 +123,7 @@ class Table:
     The default is a 7-ft table (playing area 0.9906 x 1.9812 m, pooltool's default), long axis
     along ``z``, placed so that its ``(x_min, z_max)`` corner is the report's example corner
     position (-0.31, 0.65). The pocket geometry is pooltool 0.6's default (its corner pocket
-    width 0.118 m is the WPA 4.5-4.625 in corner mouth, side 0.137 m).
+    width 0.118 m between the jaw tips is the WPA 4.5-4.625 in corner mouth).
     """
 
     x_min: float = -0.31
@@ -127,13 +135,23 @@ class Table:
     z_max: float = 0.65
     """Far (foot) cushion nose (m)."""
     corner_mouth: float = 0.1287
-    """Corner mouth width between the cushion-nose ends (m): 0.091 m along each rail, the geometry
-    of pooltool 0.6's default table (its 0.118 m WPA pocket width is measured at the jaw tips)."""
+    """Corner mouth width between the cushion-nose ends (m): 0.091 m along each rail (pooltool)."""
     side_mouth: float = 0.1511
-    """Side mouth width between the cushion-nose ends (m, pooltool 0.6); side pockets sit at the
-    middle of the long (z) rails."""
+    """Side mouth width between the cushion-nose ends (m, pooltool); at the middle of the z rails."""
     side_pockets: bool = True
     """Whether the two side pockets exist."""
+    corner_jaw_radius: float = 0.0419 / 2
+    """Radius of the rounded corner jaws (m; pooltool 0.6 default)."""
+    side_jaw_radius: float = 0.0159 / 2
+    """Radius of the rounded side jaws (m; pooltool 0.6 default)."""
+    corner_facing: tuple[float, float] = (5.3, 0.072)
+    """Corner pocket facings: angle to the pocket axis (degrees, the throat narrows) and length (m)."""
+    side_facing: tuple[float, float] = (7.0, 0.0441)
+    """Side pocket facings: angle to the pocket axis (degrees) and length (m)."""
+    corner_pocket: tuple[float, float] = (0.0417, 0.062)
+    """Corner capture circle: offset of its centre outside the corner along the diagonal, radius (m)."""
+    side_pocket: tuple[float, float] = (0.0685, 0.0645)
+    """Side capture circle: offset of its centre behind the cushion nose, radius (m)."""
 
     def __post_init__(self) -> None:
         if not (self.x_max > self.x_min and self.z_max > self.z_min):
@@ -178,23 +196,97 @@ class Table:
             pts += [(self.x_min, mid), (self.x_max, mid)]
         return np.array(pts, dtype=np.float64)
 
-    def mouth_intervals(self, axis: int, radius: float) -> list[tuple[float, float]]:
-        """Intervals of the other coordinate where a ball centre meets no rail (rails normal to ``axis``).
+    def mouth_intervals(self, axis: int) -> list[tuple[float, float]]:
+        """Intervals of the other coordinate with no rail, on the rails normal to ``axis``.
 
-        A ball entering a corner mouth at 45 degrees clears the jaw points when its centre passes
-        the mouth line at least ``radius`` from each point, i.e. within ``jaw - radius / sqrt 2``
-        of the corner along each rail (free width ``corner_mouth - 2 radius``); a side pocket is
-        entered straight on, with free width ``side_mouth - 2 radius``. A ball meeting a jaw
-        bounces as off the rail (straight cut jaws).
+        A rail's cushion nose ends at the jaw points; beyond them the rounded jaws
+        (:meth:`jaws`) take over.
         """
         lo, hi = (self.z_min, self.z_max) if axis == 0 else (self.x_min, self.x_max)
-        free = self.jaw - radius / math.sqrt(2.0)
-        out = [(lo - 1.0, lo + free), (hi - free, hi + 1.0)]
+        out = [(lo - 1.0, lo + self.jaw), (hi - self.jaw, hi + 1.0)]
         if axis == 0 and self.side_pockets:
             mid = 0.5 * (lo + hi)
-            half = 0.5 * self.side_mouth - radius
-            out.append((mid - half, mid + half))
+            out.append((mid - 0.5 * self.side_mouth, mid + 0.5 * self.side_mouth))
         return out
+
+    def jaws(self) -> tuple[tuple[float, float, float], ...]:
+        """Rounded jaws as circles ``(x, z, radius)``, tangent to the rail at each jaw point.
+
+        Each circle touches the cushion nose line at the jaw point and lies outside the playing
+        area (pooltool 0.6's jaw geometry: corner jaw radius 0.0419/2 m, side 0.0159/2 m).
+        """
+        out = []
+        r = self.corner_jaw_radius
+        for cx, cz, sx, sz in (
+            (self.x_min, self.z_max, 1.0, -1.0),
+            (self.x_max, self.z_max, -1.0, -1.0),
+            (self.x_min, self.z_min, 1.0, 1.0),
+            (self.x_max, self.z_min, -1.0, 1.0),
+        ):
+            out.append((cx + sx * self.jaw, cz - sz * r, r))
+            out.append((cx - sx * r, cz + sz * self.jaw, r))
+        if self.side_pockets:
+            r = self.side_jaw_radius
+            mid = 0.5 * (self.z_min + self.z_max)
+            for x, sx in ((self.x_min, 1.0), (self.x_max, -1.0)):
+                for dz in (-0.5 * self.side_mouth, 0.5 * self.side_mouth):
+                    out.append((x - sx * r, mid + dz, r))
+        return tuple(out)
+
+    def facings(self) -> tuple[tuple[FloatArray, FloatArray, FloatArray], ...]:
+        """Pocket facings as ``(start, end, normal)``: straight from each jaw into the pocket.
+
+        ``normal`` points into the throat (the side balls come from); the facing starts where it
+        touches its jaw circle. Same order as :meth:`jaws`.
+        """
+        out = []
+        for (x, z, r), axis in zip(self.jaws(), self._jaw_axes(), strict=True):
+            # axis: unit vector from the jaw into the pocket, rotated towards the throat
+            direction, normal = axis
+            start = np.array([x, z]) + r * normal
+            length = self.corner_facing[1] if r == self.corner_jaw_radius else self.side_facing[1]
+            out.append((start, start + length * direction, normal))
+        return tuple(out)
+
+    def _jaw_axes(self) -> list[tuple[FloatArray, FloatArray]]:
+        """Per jaw: (facing direction, throat normal)."""
+        out = []
+        corner = math.radians(self.corner_facing[0])
+        for sx, sz in ((1.0, -1.0), (-1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)):
+            outward = -np.array([sx, sz]) / math.sqrt(2.0)
+            for along in (np.array([sx, 0.0]), np.array([0.0, sz])):
+                # the facings converge: the outward diagonal turned away from the jaw's side
+                towards_jaw = along - (along @ outward) * outward
+                towards_jaw /= float(np.hypot(*towards_jaw))
+                direction = math.cos(corner) * outward - math.sin(corner) * towards_jaw
+                normal = -math.cos(corner) * towards_jaw - math.sin(corner) * outward
+                out.append((direction, normal))
+        if self.side_pockets:
+            side = math.radians(self.side_facing[0])
+            for sx in (1.0, -1.0):
+                for sz in (-1.0, 1.0):  # the jaw below, then above the middle
+                    outward = np.array([-sx, 0.0])
+                    to_mid = np.array([0.0, -sz])
+                    direction = math.cos(side) * outward + math.sin(side) * to_mid
+                    normal = -outward * math.sin(side) + to_mid * math.cos(side)
+                    out.append((direction, normal))
+        return out
+
+    def pocket_circles(self) -> tuple[tuple[float, float, float], ...]:
+        """Capture circles ``(x, z, radius)``: a ball whose centre enters one is pocketed."""
+        offset, radius = self.corner_pocket
+        d = offset / math.sqrt(2.0)
+        out = [
+            (self.x_min - d, self.z_max + d, radius),
+            (self.x_max + d, self.z_max + d, radius),
+            (self.x_min - d, self.z_min - d, radius),
+            (self.x_max + d, self.z_min - d, radius),
+        ]
+        if self.side_pockets:
+            offset, radius = self.side_pocket
+            mid = 0.5 * (self.z_min + self.z_max)
+            out += [(self.x_min - offset, mid, radius), (self.x_max + offset, mid, radius)]
+        return tuple(out)
 
 
 @dataclass(frozen=True, slots=True)
@@ -204,30 +296,94 @@ class _Line:
     normal: tuple[float, float]
     offset: float
     kind: str  # CUSHION or POCKET
-    axis: int  # for cushions: the coordinate the normal points along (-1 for diagonal lines)
+    axis: int  # for rails: the coordinate the normal points along (-1 otherwise)
+    tangent: tuple[float, float] = (0.0, 0.0)
+    span: tuple[float, float] | None = None  # for facings: valid range of tangent . r
 
 
 def _lines(table: Table, radius: float) -> tuple[_Line, ...]:
-    """Cushion lines for ball centres, then pocket (drop) lines."""
+    """Rails and pocket facings for ball centres, then far drop lines (a ball past them fell in)."""
     t = table
-    cushions = (
+    rails = (
         _Line((1.0, 0.0), t.x_min + radius, CUSHION, 0),
         _Line((-1.0, 0.0), -(t.x_max - radius), CUSHION, 0),
         _Line((0.0, 1.0), t.z_min + radius, CUSHION, 1),
         _Line((0.0, -1.0), -(t.z_max - radius), CUSHION, 1),
     )
-    noses = tuple(_Line(c.normal, c.offset - radius, POCKET, -1) for c in cushions)
-    s = 1.0 / math.sqrt(2.0)
-    corners = []
-    for cx, cz, sx, sz in (
-        (t.x_min, t.z_max, 1.0, -1.0),
-        (t.x_max, t.z_max, -1.0, -1.0),
-        (t.x_min, t.z_min, 1.0, 1.0),
-        (t.x_max, t.z_min, -1.0, 1.0),
-    ):
-        normal = (sx * s, sz * s)
-        corners.append(_Line(normal, normal[0] * cx + normal[1] * cz + t.jaw * s, POCKET, -1))
-    return cushions + noses + tuple(corners)
+    facings = []
+    for start, end, normal in t.facings():
+        direction = (end - start) / float(np.hypot(*(end - start)))
+        facings.append(
+            _Line(
+                (float(normal[0]), float(normal[1])),
+                float(normal @ start) + radius,
+                CUSHION,
+                -1,
+                (float(direction[0]), float(direction[1])),
+                (float(direction @ start), float(direction @ end)),
+            )
+        )
+    margin = 0.2  # beyond every pocket's capture circle
+    drops = tuple(_Line(r.normal, r.offset - radius - margin, POCKET, -1) for r in rails)
+    return rails + tuple(facings) + drops
+
+
+@dataclass(frozen=True, slots=True)
+class _Geometry:
+    """Everything a ball centre can meet on a table, computed once per (table, radius)."""
+
+    lines: tuple[_Line, ...]
+    circles: FloatArray  # (n_jaws + n_pockets, 3): x, z, contact distance of the centre
+    n_jaws: int
+
+
+@functools.lru_cache(maxsize=32)
+def _geometry(table: Table, radius: float) -> _Geometry:
+    jaws = [(x, z, radius + r) for x, z, r in table.jaws()]
+    pockets = list(table.pocket_circles())
+    return _Geometry(_lines(table, radius), np.array(jaws + pockets, dtype=np.float64), len(jaws))
+
+
+def _circle_time(
+    ball: _Ball, acc: FloatArray, circles: FloatArray, horizon: float
+) -> tuple[float, int]:
+    """First time the centre reaches one of ``circles`` (x, z, contact) from outside, and which.
+
+    Straight segments (acceleration parallel to the velocity: rolling, and sliding without a
+    curve) use closed forms along the path; curved ones solve the quartic per circle.
+    """
+    offset = circles[:, :2] - ball.pos
+    contact = circles[:, 2]
+    dist = np.hypot(offset[:, 0], offset[:, 1])
+    speed = math.hypot(ball.vel[0], ball.vel[1])
+    accel = math.hypot(acc[0], acc[1])
+    reach = speed * horizon + 0.5 * accel * horizon * horizon
+    near = np.flatnonzero((dist > contact) & (dist - contact <= reach))
+    if near.size == 0 or speed < _EPS_SPEED:
+        return math.inf, -1
+    curl = abs(ball.vel[0] * acc[1] - ball.vel[1] * acc[0])
+    if curl > 1e-9 * speed * max(accel, 1e-12):
+        curved = [_contact_time(offset[k], -ball.vel, -acc, horizon, contact[k]) for k in near]
+        first = int(np.argmin(curved))
+        return curved[first], int(near[first])
+    unit = ball.vel / speed
+    along = offset[near] @ unit
+    miss2 = dist[near] ** 2 - along**2
+    inside = contact[near] ** 2 - miss2
+    arc = along - np.sqrt(np.clip(inside, 0.0, None))
+    accel_along = float(acc @ unit)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if abs(accel_along) < 1e-12:
+            times = arc / speed
+        else:
+            # s(t) = speed t + a t^2 / 2 reaches arc at the smaller positive root
+            disc = speed * speed + 2.0 * accel_along * arc
+            times = (-speed + np.sqrt(disc)) / accel_along
+    valid = (inside > 0) & (arc > 0) & np.isfinite(times) & (times > _EPS_TIME) & (times <= horizon)
+    if not valid.any():
+        return math.inf, -1
+    best = int(np.argmin(np.where(valid, times, np.inf)))
+    return float(times[best]), int(near[best])
 
 
 @dataclass(slots=True)
@@ -393,12 +549,16 @@ def _line_time(
         if not _EPS_TIME < t <= horizon or speed + accel * t >= 0:
             continue
         if line.kind == CUSHION:
-            where = (
-                (z + vz * t + 0.5 * az * t * t)
-                if line.axis == 0
-                else (x + vx * t + 0.5 * ax * t * t)
-            )
-            if any(lo <= where <= hi for lo, hi in table.mouth_intervals(line.axis, radius)):
+            at_x, at_z = x + vx * t + 0.5 * ax * t * t, z + vz * t + 0.5 * az * t * t
+            if line.span is not None:
+                where = line.tangent[0] * at_x + line.tangent[1] * at_z
+                if not line.span[0] <= where <= line.span[1]:
+                    continue
+            elif any(
+                lo <= where <= hi
+                for where in ((at_z if line.axis == 0 else at_x),)
+                for lo, hi in table.mouth_intervals(line.axis)
+            ):
                 continue
         return t
     return math.inf
@@ -488,7 +648,7 @@ def simulate(
     balls = [_Ball(pos[i].copy(), vel[i].copy(), spin[i].copy()) for i in range(len(pos))]
     for b in balls:
         b.moved = bool(np.any(b.vel != 0))
-    lines = _lines(table, physics.radius)
+    geometry = _geometry(table, physics.radius)
     rec = _Recorder(segments=[[] for _ in balls])
     motions = [_motion(b, physics) for b in balls]
     for i, b in enumerate(balls):
@@ -501,7 +661,7 @@ def simulate(
             wb = balls[watch_ball]
             if wb.pocket >= 0 or (wb.moved and motions[watch_ball][1] == math.inf):
                 break
-        dt, kind, i, j = _next_event(balls, motions, lines, table, physics, t_max - now)
+        dt, kind, i, j = _next_event(balls, motions, geometry, table, physics, t_max - now)
         if kind == "":
             break
         now += dt
@@ -511,7 +671,7 @@ def simulate(
             motions[k] = (acc, remaining - dt, ending)
         if kind == BALL_BALL:
             contact = contact or (now, *((balls[i].pos + balls[j].pos) * 0.5))
-        changed = _apply_event(balls, kind, i, j, lines, table, physics)
+        changed = _apply_event(balls, kind, i, j, geometry, physics)
         for k in changed:
             motions[k] = (
                 _motion(balls[k], physics) if balls[k].pocket < 0 else (np.zeros(2), math.inf, "")
@@ -531,12 +691,12 @@ def simulate(
 def _next_event(
     balls: list[_Ball],
     motions: list[tuple[FloatArray, float, str]],
-    lines: tuple[_Line, ...],
+    geometry: _Geometry,
     table: Table,
     physics: BallPhysics,
     horizon: float,
 ) -> tuple[float, str, int, int]:
-    """The earliest event: (time from now, kind, ball, other ball or line index)."""
+    """The earliest event: (time from now, kind, ball, other ball / line / circle index)."""
     best: tuple[float, str, int, int] = (horizon, "", -1, -1)
     for i, (b, (acc, duration, ending)) in enumerate(zip(balls, motions, strict=True)):
         if b.pocket >= 0 or duration == math.inf:
@@ -551,10 +711,14 @@ def _next_event(
             float(acc[0]),
             float(acc[1]),
         )
-        for k, line in enumerate(lines):
+        for k, line in enumerate(geometry.lines):
             t = _line_time(kin, line, min(best[0], duration), table, physics.radius)
             if t < best[0]:
                 best = (t, line.kind, i, k)
+        t, k = _circle_time(b, acc, geometry.circles, min(best[0], duration))
+        if t < best[0]:
+            # circle index k: a jaw, or the capture circle of pocket k - n_jaws
+            best = (t, JAW if k < geometry.n_jaws else POCKET, i, _CIRCLE + k)
     for i in range(len(balls)):
         for j in range(i + 1, len(balls)):
             bi, bj = balls[i], balls[j]
@@ -596,8 +760,7 @@ def _apply_event(
     kind: str,
     i: int,
     j: int,
-    lines: tuple[_Line, ...],
-    table: Table,
+    geometry: _Geometry,
     physics: BallPhysics,
 ) -> list[int]:
     """Change the state at an event; returns the balls whose motion changed."""
@@ -607,10 +770,16 @@ def _apply_event(
     elif kind == ROLL_STOP:
         ball.vel, ball.spin = np.zeros(2), np.zeros(2)
     elif kind == CUSHION:
-        _bounce(ball, np.array(lines[j].normal), physics)
+        _bounce(ball, np.array(geometry.lines[j].normal), physics)
+    elif kind == JAW:
+        normal = ball.pos - geometry.circles[j - _CIRCLE, :2]
+        _bounce(ball, normal / float(np.hypot(*normal)), physics)
     elif kind == POCKET:
-        centres = table.pocket_centres()
-        ball.pocket = int(np.argmin(np.hypot(*(centres - ball.pos).T)))
+        if j >= _CIRCLE:
+            ball.pocket = j - _CIRCLE - geometry.n_jaws
+        else:  # past a far drop line (cannot happen on a closed table): the nearest pocket
+            centres = geometry.circles[geometry.n_jaws :, :2]
+            ball.pocket = int(np.argmin(np.hypot(*(centres - ball.pos).T)))
         ball.vel, ball.spin = np.zeros(2), np.zeros(2)
     elif kind == BALL_BALL:
         _collide(ball, balls[j], physics)
@@ -618,19 +787,45 @@ def _apply_event(
     return [i]
 
 
-def _bounce(ball: _Ball, normal: FloatArray, physics: BallPhysics) -> None:
-    r"""Cushion rebound: :math:`v_n' = -e_c v_n`, and Coulomb friction on the tangential part.
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """3-D cross product (numpy's is slow on single vectors)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
-    The tangential impulse is :math:`\min(\mu_c (1 + e_c) m |v_n|, \tfrac27 m |v_t|)` (2/7: the
-    impulse that makes a sphere's contact point stick); the side spin it creates is neglected.
+
+def _bounce(ball: _Ball, normal: FloatArray, physics: BallPhysics) -> None:
+    r"""Cushion (or jaw) rebound with the contact above the centre (Han 2005, as in pooltool).
+
+    The cushion nose at height :math:`h` touches the ball at :math:`c = R(n\cos\theta +
+    \hat z\sin\theta)`, :math:`\sin\theta = h/R - 1` (``n``: horizontal, into the cushion).
+    The normal impulse is :math:`P = (1 + e_c)\, m\, v\cdot\hat c`; friction opposes the
+    contact slip :math:`s = v + \omega \times c` with
+    :math:`J = \min(\mu_c P, \tfrac27 m |s_t|)`. Velocity and horizontal spin are updated
+    from both impulses; the vertical velocity (absorbed by the cloth) and the side spin are
+    dropped, so the energy can only decrease.
     """
-    v_n = float(ball.vel @ normal)
-    tangential = ball.vel - v_n * normal
-    speed_t = float(np.hypot(*tangential))
-    ball.vel = ball.vel - (1.0 + physics.e_cushion) * v_n * normal
-    if speed_t > _EPS_SPEED and physics.mu_cushion > 0:
-        loss = min(physics.mu_cushion * (1.0 + physics.e_cushion) * abs(v_n), 2.0 / 7.0 * speed_t)
-        ball.vel = ball.vel - loss * tangential / speed_t
+    radius = physics.radius
+    sin_t = physics.cushion_height / radius - 1.0
+    cos_t = math.sqrt(1.0 - sin_t * sin_t)
+    contact_dir = np.array([-normal[0] * cos_t, -normal[1] * cos_t, sin_t])
+    contact = radius * contact_dir
+    vel = np.array([ball.vel[0], ball.vel[1], 0.0])
+    omega = np.array([-ball.spin[1] / radius, ball.spin[0] / radius, 0.0])
+    approach = float(vel @ contact_dir)
+    if approach <= 0.0:
+        return
+    impulse = -(1.0 + physics.e_cushion) * approach * contact_dir  # per unit mass
+    slip = vel + _cross(omega, contact)
+    slip_t = slip - float(slip @ contact_dir) * contact_dir
+    slip_speed = float(np.linalg.norm(slip_t))
+    if slip_speed > _EPS_SPEED and physics.mu_cushion > 0:
+        friction = min(physics.mu_cushion * (1.0 + physics.e_cushion) * approach, slip_speed / 3.5)
+        impulse = impulse - friction * slip_t / slip_speed
+    vel = vel + impulse
+    omega = omega + _cross(contact, impulse) / (0.4 * radius * radius)
+    ball.vel = vel[:2].copy()
+    ball.spin = np.array([radius * omega[1], -radius * omega[0]])
 
 
 def _collide(ball: _Ball, other: _Ball, physics: BallPhysics) -> None:
@@ -638,7 +833,7 @@ def _collide(ball: _Ball, other: _Ball, physics: BallPhysics) -> None:
 
     The contact slips at :math:`s = v_t - \hat z\,(q_1 + q_2)\cdot n` (tangential relative
     velocity plus the vertical slip of the top/back spins). Friction :math:`\mu_b` gives the
-    tangential impulse :math:`J = \min(\mu_b(|s|) J_n, m|s|/7)` against :math:`s` (7/m: the
+    tangential impulse :math:`J = \min(\mu_b J_n, m|s|/7)` against :math:`s` (7/m: the
     slip change per unit impulse of two solid spheres); only its horizontal part is applied, the
     side spin it creates and the vertical impulse are neglected (energy can only decrease).
     """
