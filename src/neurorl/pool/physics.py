@@ -299,6 +299,8 @@ class _Line:
     axis: int  # for rails: the coordinate the normal points along (-1 otherwise)
     tangent: tuple[float, float] = (0.0, 0.0)
     span: tuple[float, float] | None = None  # for facings: valid range of tangent . r
+    centre: tuple[float, float] = (0.0, 0.0)  # for facings: the segment's middle
+    half_length: float = math.inf  # for facings: half the segment's length
 
 
 def _lines(table: Table, radius: float) -> tuple[_Line, ...]:
@@ -321,6 +323,8 @@ def _lines(table: Table, radius: float) -> tuple[_Line, ...]:
                 -1,
                 (float(direction[0]), float(direction[1])),
                 (float(direction @ start), float(direction @ end)),
+                (float(start[0] + end[0]) / 2, float(start[1] + end[1]) / 2),
+                float(np.hypot(*(end - start))) / 2,
             )
         )
     margin = 0.2  # beyond every pocket's capture circle
@@ -579,10 +583,13 @@ def _contact_time(
     d: FloatArray, w: FloatArray, a: FloatArray, horizon: float, contact: float
 ) -> float:
     """First time ``|d + w t + a t^2 / 2|`` falls to ``contact`` while closing (inf if none)."""
-    reach = float(np.hypot(*w)) * horizon + 0.5 * float(np.hypot(*a)) * horizon * horizon
-    gap = float(np.hypot(*d)) - contact
+    speed, accel = math.hypot(w[0], w[1]), math.hypot(a[0], a[1])
+    reach = speed * horizon + 0.5 * accel * horizon * horizon
+    gap = math.hypot(d[0], d[1]) - contact
     if gap > reach or (gap <= 0 and float(d @ w) >= 0):
         return math.inf
+    if speed > _EPS_SPEED and abs(w[0] * a[1] - w[1] * a[0]) <= 1e-9 * speed * max(accel, 1e-12):
+        return _straight_contact_time(d, w, a, horizon, contact, speed)
     coeffs = [
         0.25 * float(a @ a),
         float(w @ a),
@@ -591,6 +598,33 @@ def _contact_time(
         float(d @ d) - contact * contact,
     ]
     return _first_root(coeffs, horizon)
+
+
+def _straight_contact_time(
+    d: FloatArray, w: FloatArray, a: FloatArray, horizon: float, contact: float, speed: float
+) -> float:
+    """:func:`_contact_time` when ``a`` is parallel to ``w``: a straight path, closed form.
+
+    With ``d(t) = d + u s(t)``, ``s = |w| t + (a.u) t^2 / 2``: first solve ``|d + u s| = contact``
+    for the arc ``s``, then ``s(t) = s`` for ``t``.
+    """
+    unit = w / speed
+    along = -float(d @ unit)  # arc length at the closest approach
+    inside = contact * contact - (float(d @ d) - along * along)
+    if inside <= 0:
+        return math.inf
+    arc = along - math.sqrt(inside)
+    if arc <= 0:
+        return math.inf
+    accel_along = float(a @ unit)
+    if abs(accel_along) < 1e-12:
+        t = arc / speed
+    else:
+        disc = speed * speed + 2.0 * accel_along * arc
+        if disc < 0:
+            return math.inf
+        t = (-speed + math.sqrt(disc)) / accel_along
+    return t if _EPS_TIME < t <= horizon else math.inf
 
 
 @dataclass(slots=True)
@@ -711,7 +745,17 @@ def _next_event(
             float(acc[0]),
             float(acc[1]),
         )
+        horizon_i = min(best[0], duration)
+        reach = (
+            math.hypot(kin[2], kin[3]) * horizon_i + 0.5 * math.hypot(kin[4], kin[5]) * horizon_i**2
+        )
         for k, line in enumerate(geometry.lines):
+            if (
+                line.span is not None
+                and math.hypot(kin[0] - line.centre[0], kin[1] - line.centre[1])
+                > line.half_length + physics.radius + reach
+            ):
+                continue  # a pocket facing out of reach
             t = _line_time(kin, line, min(best[0], duration), table, physics.radius)
             if t < best[0]:
                 best = (t, line.kind, i, k)
