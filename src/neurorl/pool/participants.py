@@ -85,7 +85,7 @@ class StudyConfig:
     """Reward-based learner: mean and SD of the exploration SD kept after a success (degrees)."""
     reward_rate: tuple[float, float] = (0.8, 0.1)
     """Reward-based learner: mean and SD of the fraction alpha of a successful exploration kept."""
-    reward_max_step: float = 0.3
+    reward_max_step: float = 0.25
     """Reward-based learner: largest aim change after one success, Delta (degrees)."""
 
     def __post_init__(self) -> None:
