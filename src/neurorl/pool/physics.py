@@ -11,7 +11,7 @@ Physics (the standard cue-sport model, e.g. Leckie & Greenspan 2005, also used b
 
   .. math:: v_0 = \frac{2 V_0}{1 + m/M + \tfrac52 b^2}, \qquad q_0 = \tfrac52 b\, v_0,
 
-  where :math:`q = R\,(\omega_z', -\omega_x')` is the *rolling velocity* of the spin (the contact
+  where :math:`q = R\,(\omega_y, -\omega_x)` (table-plane axes x, y; z up) is the *rolling velocity* of the spin (the contact
   point moves at :math:`u = v - q`; rolling without slipping is :math:`q = v`).
 * **Sliding** (:math:`u \ne 0`): :math:`\dot v = -\mu_s g \hat u`,
   :math:`\dot q = \tfrac52 \mu_s g \hat u`, hence :math:`\dot u = -\tfrac72\mu_s g\hat u`: the
