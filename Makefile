@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.neurorl-installed
 export PYTHONHASHSEED := 0
 
-.PHONY: setup demo test test-slow lint typecheck clean
+.PHONY: setup demo test test-slow lint typecheck clean bench-pool pooltool-venv
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -32,6 +32,21 @@ test: setup lint typecheck
 
 test-slow: setup
 	$(BIN)/pytest -m slow -q
+
+# pooltool (optional, for the physics cross-check only) pins numpy < 2.4, so it lives in its own
+# venv, installed with --no-deps as specs/pool_task.md describes; see docs/pool.md.
+PT_VENV ?= .venv-pooltool
+pooltool-venv:
+	test -x $(PT_VENV)/bin/python || $(PYTHON) -m venv $(PT_VENV)
+	$(PT_VENV)/bin/pip install --quiet "panda3d==1.10.16" "panda3d-gltf>=1.2" \
+	  "panda3d-simplepbr>=0.12" "numpy>=1.26" "numba>=0.59" "llvmlite>=0.44,<0.46" "scipy>=1.12" \
+	  "attrs>=21.3" "cattrs>=22.1" "msgpack>=1" "msgpack-numpy>=0.4.8" "pyyaml>=5.2" "click>=8" \
+	  "pillow>=6.2" "h5py>=3.10" "h11>=0.16" "rich>=14,<15" "numpy-quaternion>=2024.0.12"
+	$(PT_VENV)/bin/pip install --quiet --no-deps pooltool-billiards==0.6.0
+
+bench-pool: setup
+	PYTHONPATH=src $(BIN)/python benchmarks/pool.py
+	if test -x $(PT_VENV)/bin/python; then PYTHONPATH=src $(PT_VENV)/bin/python benchmarks/pool.py --grid-only; fi
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
