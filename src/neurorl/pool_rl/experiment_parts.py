@@ -1,0 +1,424 @@
+"""The three kinds of units of ``pool-offline-rl``: humans, agents, adaptation (tables only).
+
+Every function returns ``{table name: DataFrame}``; figures and ``summary.json`` are drawn from
+the saved tables by :mod:`neurorl.analysis.pool_offline_rl`. Table columns are listed in
+``docs/experiments/pool-offline-rl.md``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from neurorl.offline import Normalizer, OfflineDataset, normalized_transitions
+from neurorl.pool.physics import Layout, execute_action
+from neurorl.pool_rl.agent import TrainedAgent, build_algorithm
+from neurorl.pool_rl.evaluation import (
+    CueColumns,
+    GaussianBehaviour,
+    RolloutResult,
+    SuccessCriterion,
+    fit_success_criterion,
+    initial_cue_speed,
+    rollout_policy,
+    shot_level_wis,
+)
+from neurorl.pool_rl.study import BASELINE_BLOCKS, StudyData, WindowArrays, select, study_data
+from neurorl.pool_rl.training import Schedule, train
+
+FloatArray = NDArray[np.float64]
+
+
+def build_study(config: Any, run_seed: int) -> StudyData:
+    """The study of a config (simulated from ``run_seed`` unless ``config.data`` is set)."""
+    return study_data(
+        config.data,
+        config.window,
+        config.dims,
+        config.n_participants,
+        config.trials_per_block,
+        config.failure_reward,
+        run_seed,
+    )
+
+
+def criterion(config: Any, study: StudyData) -> SuccessCriterion:
+    """The success metric fitted on the successful unperturbed *training* shots."""
+    train = WindowArrays.of(select(study.dataset, "train", unperturbed=True))
+    n = study.mdp.n_before
+    return fit_success_criterion(
+        train.actions[:, n, 0],
+        train.actions[:, n, 1],
+        train.success,
+        config.range_quantiles,
+        config.hard_quantiles,
+        config.force_quantile,
+    )
+
+
+def recorded_speeds(windows: WindowArrays, cue: CueColumns, sample_rate: float) -> FloatArray:
+    """``(N, T + 1)`` recorded cue-tip speed along the cue, ``V_t`` (``V_0`` from the actions)."""
+    front, direction = list(cue.front), list(cue.direction)
+    step = np.diff(windows.observations[:, :, front], axis=1) * sample_rate
+    unit = windows.observations[:, 1:, direction]
+    unit = unit / np.linalg.norm(unit, axis=-1, keepdims=True)
+    later = np.einsum("nti,nti->nt", step, unit)
+    first = initial_cue_speed(windows.observations, windows.actions, cue, sample_rate)
+    out: FloatArray = np.concatenate([first[:, None], later], axis=1)
+    return out
+
+
+def strike_index(n_before: int) -> int:
+    """The sample whose speed is struck: one before the hit (the hit sample straddles contact)."""
+    return max(n_before - 1, 0)
+
+
+def simulate(
+    layout: Layout, theta: FloatArray, speed: FloatArray, rotation: FloatArray
+) -> NDArray[np.bool_]:
+    """Execute each (angle, speed) in the shot simulator under its rotation; pocketed or not."""
+    speeds = np.clip(speed, 0.05, 8.0)  # the simulator needs a forward strike of sane speed
+    return np.array(
+        [
+            execute_action(layout, float(t), float(v), float(r))
+            for t, v, r in zip(theta, speeds, rotation, strict=True)
+        ],
+        dtype=bool,
+    )
+
+
+# ---------------------------------------------------------------------- humans
+def human_tables(config: Any, study: StudyData) -> dict[str, pd.DataFrame]:
+    """The humans on the test shots (recorded, metric, simulator), the criterion, their curves."""
+    crit = criterion(config, study)
+    test = WindowArrays.of(select(study.dataset, "test", unperturbed=True))
+    cue = CueColumns.from_names(study.dataset.observation_names)
+    n = study.mdp.n_before
+    theta, force = test.actions[:, n, 0], test.actions[:, n, 1]
+    speed = recorded_speeds(test, cue, study.sample_rate)[:, strike_index(n)]
+    shots = pd.DataFrame(
+        {
+            "shot": np.arange(len(theta)),
+            "participant": test.participant,
+            "block": test.block,
+            "trial": test.trial,
+            "theta_hit": theta,
+            "force_hit": force,
+            "strike_speed": speed,
+            "success": test.success,
+            "metric_success": crit.success(theta, force),
+            "hard_success": crit.success(theta, force, hard=True),
+            "simulator_success": simulate(study.layout, theta, speed, test.rotation),
+        }
+    )
+    summary = pd.DataFrame(
+        [
+            ("human", "human_test_success_rate", float(shots["success"].mean())),
+            ("human", "human_metric_success_rate", float(shots["metric_success"].mean())),
+            ("human", "human_hard_range_success_rate", float(shots["hard_success"].mean())),
+            ("human", "human_simulator_success_rate", float(shots["simulator_success"].mean())),
+            ("human", "n_test_shots", float(len(shots))),
+        ],
+        columns=["source", "metric", "value"],
+    )
+    crit_table = pd.DataFrame(
+        [
+            {
+                "range_lo": crit.angle_range[0],
+                "range_hi": crit.angle_range[1],
+                "hard_lo": crit.hard_range[0],
+                "hard_hi": crit.hard_range[1],
+                "force_threshold": crit.force_threshold,
+                "ghost_ball_angle": study.layout.ghost_ball_angle(),
+            }
+        ]
+    )
+    return {
+        "human_shots": shots,
+        "summary": summary,
+        "criterion": crit_table,
+        "adaptation": human_curves(study),
+    }
+
+
+def human_curves(study: StudyData) -> pd.DataFrame:
+    """Cue-ball direction change from baseline per group and trial (``neurorl.pool.analysis``)."""
+    from neurorl.pool.analysis import adaptation_curves, cue_ball_directions
+
+    curves = adaptation_curves(cue_ball_directions(study.recordings), BASELINE_BLOCKS)
+    curves["group"] = curves["group"].astype(str)
+    return curves.assign(source="human", step=np.nan, simulator_success_rate=np.nan)
+
+
+# ---------------------------------------------------------------------- agents
+class Evaluator:
+    """Rolls an agent out on test windows and scores the action at the hit (Figs 5.7, 5.10)."""
+
+    def __init__(
+        self, study: StudyData, windows: WindowArrays, crit: SuccessCriterion, n_sim: int, seed: int
+    ) -> None:
+        self.study, self.windows, self.crit = study, windows, crit
+        self.cue = CueColumns.from_names(study.dataset.observation_names)
+        self.v0 = initial_cue_speed(
+            windows.observations, windows.actions, self.cue, study.sample_rate, study.mdp.cue_mass
+        )
+        rng = np.random.default_rng(seed)
+        size = min(n_sim, len(windows.success))
+        self.sim_subset = np.sort(rng.choice(len(windows.success), size=size, replace=False))
+
+    def rollout(self, agent: TrainedAgent) -> RolloutResult:
+        """The agent's rollouts from every test window's first state."""
+        mdp = self.study.mdp
+        return rollout_policy(
+            agent,
+            self.windows.observations,
+            self.v0,
+            self.cue,
+            mdp.n_before,
+            self.study.sample_rate,
+            mdp.cue_mass,
+        )
+
+    def simulator(
+        self, result: RolloutResult, subset: NDArray[np.int64] | None = None
+    ) -> NDArray[np.bool_]:
+        """Execute the hitting actions (of ``subset``) in the simulator."""
+        index = np.arange(len(self.windows.success)) if subset is None else subset
+        speed = result.speeds[:, strike_index(self.study.mdp.n_before)]
+        return simulate(
+            self.study.layout,
+            result.hit_actions[index, 0],
+            speed[index],
+            self.windows.rotation[index],
+        )
+
+    def __call__(self, agent: TrainedAgent) -> dict[str, float]:
+        """Rates over the test shots (metric, hard) and the simulator subset; mean angles."""
+        result = self.rollout(agent)
+        theta, force = result.hit_actions[:, 0], result.hit_actions[:, 1]
+        return {
+            "test_success_rate": float(self.crit.success(theta, force).mean()),
+            "hard_range_success_rate": float(self.crit.success(theta, force, hard=True).mean()),
+            "simulator_success_rate": float(self.simulator(result, self.sim_subset).mean()),
+            "theta_hit_mean": float(theta.mean()),
+            "cue_ball_angle_mean": float(np.mean(theta + self.windows.rotation)),
+            "force_hit_mean": float(force.mean()),
+        }
+
+
+def new_agent(
+    config: Any, study: StudyData, algo: str, train_ds: OfflineDataset, seed: int
+) -> tuple[TrainedAgent, Any]:
+    """A fresh agent with its normaliser (fitted on ``train_ds``) and its mini-batch sampler."""
+    from neurorl.offline.sampler import TransitionSampler
+
+    norm = Normalizer.fit(train_ds, state_kind=config.state_scaler)
+    algorithm = build_algorithm(
+        algo,
+        train_ds.observation_dim,
+        tuple(config.hidden),
+        config.batch_size,
+        seed,
+        config.learning_rate,
+        config.tau,
+        config.cql_action_samples,
+    )
+    sampler = TransitionSampler(normalized_transitions(train_ds, norm), seed + 7)
+    return TrainedAgent(algorithm, norm), sampler
+
+
+def schedule(config: Any, n_steps: int, eval_every: int) -> Schedule:
+    """The training schedule of a config."""
+    return Schedule(
+        n_steps,
+        config.batch_size,
+        max(1, min(50, n_steps // 20)),
+        eval_every,
+        config.lr_decay_every,
+        config.lr_decay,
+    )
+
+
+def agent_tables(config: Any, study: StudyData, algo: str, seed: int) -> dict[str, pd.DataFrame]:
+    """Train one algorithm on the unperturbed training shots; evaluate on the test shots."""
+    train_ds = select(study.dataset, "train", unperturbed=True)
+    test_ds = select(study.dataset, "test", unperturbed=True)
+    crit = criterion(config, study)
+    test = WindowArrays.of(test_ds)
+    evaluator = Evaluator(study, test, crit, config.n_eval_shots, seed)
+    agent, sampler = new_agent(config, study, algo, train_ds, seed)
+    losses, evaluations = train(
+        agent.algorithm,
+        sampler,
+        schedule(config, config.steps, config.eval_every),
+        lambda step: evaluator(agent),
+    )
+    result = evaluator.rollout(agent)
+    theta, force = result.hit_actions[:, 0], result.hit_actions[:, 1]
+    sim = evaluator.simulator(result)
+    n = study.mdp.n_before
+    shots = pd.DataFrame(
+        {
+            "algo": algo,
+            "shot": np.arange(len(theta)),
+            "theta_hit": theta,
+            "force_hit": force,
+            "human_theta_hit": test.actions[:, n, 0],
+            "human_force_hit": test.actions[:, n, 1],
+            "human_success": test.success,
+            "metric_success": crit.success(theta, force),
+            "hard_success": crit.success(theta, force, hard=True),
+            "simulator_success": sim,
+        }
+    )
+    ope = ope_table(config, study, agent, train_ds, test, result, algo)
+    rates = {
+        "test_success_rate": float(shots["metric_success"].mean()),
+        "hard_range_success_rate": float(shots["hard_success"].mean()),
+        "simulator_success_rate": float(sim.mean()),
+    }
+    rates |= {f"{row.estimator}_estimate": float(row.estimate) for row in ope.itertuples()}
+    summary = pd.DataFrame(
+        [(algo, k, v) for k, v in rates.items()], columns=["source", "metric", "value"]
+    )
+    return {
+        "losses": losses.assign(algo=algo),
+        "training_eval": evaluations.assign(algo=algo),
+        "agent_shots": shots,
+        "rollouts": rollout_rows(test, result, shots, algo, study),
+        "ope": ope,
+        "summary": summary,
+    }
+
+
+def ope_table(
+    config: Any,
+    study: StudyData,
+    agent: TrainedAgent,
+    train_ds: OfflineDataset,
+    test: WindowArrays,
+    result: RolloutResult,
+    algo: str,
+) -> pd.DataFrame:
+    """Shot-level WIS (and FQE when ``neurorl.offline.ope`` has it) next to the simulator."""
+    norm, n = agent.normalizer, study.mdp.n_before
+    train = WindowArrays.of(train_ds)
+    behaviour = GaussianBehaviour.fit(
+        norm.normalize_observation(train.observations[:, 0]).astype(float),
+        norm.normalize_action(train.actions[:, n]).astype(float),
+    )
+    contexts = norm.normalize_observation(test.observations[:, 0]).astype(float)
+    logged = norm.normalize_action(test.actions[:, n]).astype(float)
+    target = norm.normalize_action(result.hit_actions).astype(float)
+    wis = shot_level_wis(
+        behaviour, contexts, logged, test.success.astype(float), target, config.ope_target_sigma
+    )
+    rows = [{"algo": algo, "estimator": "wis", **wis}]
+    return pd.DataFrame(rows)
+
+
+ROLLOUT_VARIABLES = ("cueposfront", "cueposback", "cueballpos", "targetballpos", "cornerpos")
+
+
+def rollout_rows(
+    test: WindowArrays,
+    result: RolloutResult,
+    shots: pd.DataFrame,
+    algo: str,
+    study: StudyData,
+    n_shots: int = 3,
+) -> pd.DataFrame:
+    """Per-step positions of the agent's rollout and the human's recording (Fig. 5.8).
+
+    Shots where the human failed and the agent succeeds come first (the report's example).
+    """
+    names = {name: i for i, name in enumerate(study.dataset.observation_names)}
+    order = np.argsort(
+        ~(shots["metric_success"].to_numpy() & ~shots["human_success"].to_numpy()), kind="stable"
+    )[:n_shots]
+    rows = []
+    n = study.mdp.n_before
+    for shot in order:
+        for who, states, actions in (
+            ("agent", result.states[shot], result.actions[shot]),
+            ("human", test.observations[shot, : n + 1], test.actions[shot, : n + 1]),
+        ):
+            for step in range(n + 1):
+                row: dict[str, Any] = {
+                    "algo": algo,
+                    "shot": int(shot),
+                    "who": who,
+                    "step": step,
+                    "theta": float(actions[step, 0]),
+                }
+                for var in ROLLOUT_VARIABLES:
+                    row[f"{var}_x"] = float(states[step, names[f"{var}_x"]])
+                    row[f"{var}_z"] = float(states[step, names[f"{var}_z"]])
+                rows.append(row)
+    return pd.DataFrame(rows)
+
+
+# ---------------------------------------------------------------------- adaptation
+def perturbed_blocks(data: OfflineDataset) -> tuple[int, ...]:
+    """Blocks with a non-zero rotation in the data."""
+    blocks = {
+        int(ep.metadata["block"])
+        for ep in data.episodes
+        if float(ep.metadata.get("rotation_deg", 0.0)) != 0.0
+    }
+    if not blocks:
+        raise ValueError("the recordings have no rotated block: nothing to adapt to")
+    return tuple(sorted(blocks))
+
+
+def adaptation_tables(
+    config: Any, study: StudyData, algo: str, seed: int
+) -> dict[str, pd.DataFrame]:
+    """Train on the baseline blocks, continue on the rotation blocks; the agent's curve."""
+    rotated = perturbed_blocks(study.dataset)
+    base_train = select(study.dataset, "train", blocks=BASELINE_BLOCKS)
+    rot_train = select(study.dataset, "train", blocks=rotated)
+    rot_test = WindowArrays.of(select(study.dataset, "test", blocks=rotated))
+    crit = criterion(config, study)
+    evaluator = Evaluator(study, rot_test, crit, config.n_eval_shots, seed)
+    agent, sampler = new_agent(config, study, algo, base_train, seed)
+    train(agent.algorithm, sampler, schedule(config, config.steps, config.steps))
+    reference = float(
+        np.mean(evaluator.rollout(agent).hit_actions[:, 0])
+    )  # the agent's baseline aim
+    from neurorl.offline.sampler import TransitionSampler
+
+    rot_sampler = TransitionSampler(normalized_transitions(rot_train, agent.normalizer), seed + 11)
+
+    def evaluate(step: int) -> dict[str, float]:
+        result = evaluator.rollout(agent)
+        change = result.hit_actions[:, 0] + rot_test.rotation - reference
+        sim = evaluator.simulator(result, evaluator.sim_subset)
+        return {
+            "mean": float(change.mean()),
+            "sem": float(change.std(ddof=1) / np.sqrt(len(change))),
+            "size": float(len(change)),
+            "simulator_success_rate": float(sim.mean()),
+        }
+
+    every = config.adaptation_steps // config.adaptation_points
+    losses, curve = train(
+        agent.algorithm,
+        rot_sampler,
+        schedule(config, config.adaptation_steps, every),
+        evaluate,
+        start_step=config.steps,
+    )
+    per_block = int(np.max(rot_test.trial) // np.max(rot_test.block)) if len(rot_test.trial) else 25
+    per_block = max(per_block, 1)
+    first_trial = (rotated[0] - 1) * per_block + 1
+    n_trials = len(rotated) * per_block
+    progress = (curve["step"] - config.steps) / config.adaptation_steps
+    trials = first_trial + np.round(progress * (n_trials - 1)).astype(int)
+    curve = curve.assign(
+        source="agent", group=f"agent-{algo}", trial=trials, block=(trials - 1) // per_block + 1
+    )
+    return {"adaptation": curve, "adaptation_losses": losses.assign(algo=algo)}
