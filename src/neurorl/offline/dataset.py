@@ -52,6 +52,7 @@ Example:
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -298,6 +299,10 @@ class OfflineDataset:
     def subset(self, indices: Sequence[int] | NDArray[np.integer[Any]]) -> OfflineDataset:
         """The dataset made of the episodes at ``indices`` (in that order)."""
         return self._like(self.episodes[int(i)] for i in indices)
+
+    def without_behavior_log_prob(self) -> OfflineDataset:
+        """The same episodes with ``behavior_log_prob`` removed (to test density estimation)."""
+        return self._like(dataclasses.replace(ep, behavior_log_prob=None) for ep in self.episodes)
 
     def split(
         self, test_fraction: float, rng: np.random.Generator

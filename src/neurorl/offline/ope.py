@@ -1,0 +1,404 @@
+r"""Off-policy evaluation: importance sampling (report Eqs. 3.15-3.17), FQE, behaviour densities.
+
+Notation (spec §6): ``n`` logged episodes :math:`\tau_i = (s_0, a_0, r_0, \dots)` of lengths
+:math:`H_i`; per-step ratios :math:`w_t = \pi_e(a_t|s_t)/\pi_b(a_t|s_t)`; cumulative ratios
+:math:`\rho_{0:t} = \prod_{k \le t} w_k`, computed as sums of log-ratios.
+
+* Trajectory IS (Eq. 3.16): :math:`\hat V = \frac1n \sum_i \rho^{(i)}_{0:H_i-1} G^{(i)}`,
+  :math:`G = \sum_t \gamma^t r_t` (Eq. 3.15 applied to whole trajectories).
+* Per-decision IS: :math:`\hat V = \frac1n \sum_i \sum_t \gamma^t \rho^{(i)}_{0:t} r^{(i)}_t`.
+* Weighted IS (Eq. 3.17): :math:`\hat V = \sum_i \rho^{(i)} G^{(i)} / \sum_j \rho^{(j)}`.
+* Weighted per-decision IS: :math:`\sum_t \gamma^t \sum_i \rho^{(i)}_{0:t} r^{(i)}_t / \sum_i
+  \rho^{(i)}_{0:t}`, the sums over the episodes still running at ``t``.
+* Fitted Q evaluation (:func:`fitted_q_evaluation`): regress
+  :math:`Q(s,a) \leftarrow r + \gamma(1-d)\,\mathbb E_{a' \sim \pi_e} Q_{\text{target}}(s', a')`,
+  :math:`\hat V = \mathbb E_{s_0} \mathbb E_{a \sim \pi_e} Q(s_0, a)`; needs no behaviour density.
+
+Each estimate comes with a percentile bootstrap CI over episodes, the effective sample size
+:math:`\mathrm{ESS} = (\sum_i \rho_i)^2 / \sum_i \rho_i^2` of the trajectory weights, and the
+largest weight's share. When the behaviour density is not logged (human data), it is estimated
+(:class:`ConditionalGaussian`): a diagonal Gaussian :math:`\mathcal N(\mu(s), \mathrm{diag}\,
+\sigma(s)^2)` whose mean and log-std come from one MLP fitted by maximum likelihood, with early
+stopping on held-out episodes, cross-fitted (an episode's density comes from a model that did not
+see it) and floored at ``log_prob_floor`` (spec §6).
+
+Policies are passed as callables in dataset units: ``target_log_prob(obs (N, d_s), actions (N,
+d_a)) -> (N,)`` and, for FQE, ``sample(obs, n, rng) -> (N, n, d_a)``; see
+:class:`neurorl.offline.policy.SavedPolicy` and :class:`neurorl.offline.pendulum.GaussianPolicy`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+
+from neurorl.offline.dataset import OfflineDataset
+from neurorl.offline.nets import CriticEnsemble, gaussian_log_prob, make_mlp
+
+LogProb = Callable[[NDArray[Any], NDArray[Any]], NDArray[Any]]
+Sampler = Callable[[NDArray[Any], int, np.random.Generator], NDArray[Any]]
+
+
+@dataclass(frozen=True, slots=True)
+class OPEResult:
+    """One estimate with its uncertainty and weight diagnostics."""
+
+    estimate: float
+    """The point estimate of the target policy's value."""
+    ci_low: float
+    """Lower end of the bootstrap confidence interval."""
+    ci_high: float
+    """Upper end of the bootstrap confidence interval."""
+    ess: float
+    """Effective sample size of the trajectory weights (n for FQE)."""
+    max_weight_share: float
+    """Largest trajectory weight / sum of weights (1/n for FQE)."""
+    n_episodes: int
+    """Episodes used."""
+
+    def contains(self, value: float) -> bool:
+        """Whether ``value`` lies in the confidence interval."""
+        return self.ci_low <= value <= self.ci_high
+
+
+# ---------------------------------------------------------------------- IS estimators
+@dataclass(frozen=True, slots=True)
+class _Padded:
+    """Episodes as ``(n, H_max)`` arrays, zero-padded after each episode's end."""
+
+    discounted_rewards: NDArray[np.float64]  # gamma^t r_t
+    cum_log_ratio: NDArray[np.float64]  # log rho_{0:t}
+    mask: NDArray[np.bool_]  # t < H_i
+
+
+def _pad(dataset: OfflineDataset, log_ratios: Sequence[NDArray[Any]], gamma: float) -> _Padded:
+    n, h_max = dataset.n_episodes, max(ep.length for ep in dataset.episodes)
+    disc = np.zeros((n, h_max))
+    cum = np.zeros((n, h_max))
+    mask = np.zeros((n, h_max), bool)
+    for i, (ep, lr) in enumerate(zip(dataset.episodes, log_ratios, strict=True)):
+        steps = ep.length
+        disc[i, :steps] = ep.rewards.astype(np.float64) * gamma ** np.arange(steps)
+        cum[i, :steps] = np.cumsum(lr)
+        cum[i, steps:] = cum[i, steps - 1]
+        mask[i, :steps] = True
+    return _Padded(disc, cum, mask)
+
+
+def _estimates(p: _Padded, idx: NDArray[np.int64]) -> dict[str, NDArray[np.float64]]:
+    """All four IS estimates for each row of episode indices ``idx`` (shape (R, n))."""
+    disc, cum, mask = p.discounted_rewards[idx], p.cum_log_ratio[idx], p.mask[idx]
+    returns = disc.sum(-1)
+    last = cum[..., -1]
+    # self-normalised estimators are invariant to a common factor: subtract the max log-weight
+    # (per time step for WPDIS, over the episodes still running)
+    w_traj = np.exp(last - last.max(-1, keepdims=True))
+    running_max = np.where(mask, cum, -np.inf).max(-2, keepdims=True)
+    running_max = np.where(np.isfinite(running_max), running_max, 0.0)
+    rho_t = np.where(mask, np.exp(np.minimum(cum - running_max, 0.0)), 0.0)
+    denom = rho_t.sum(-2)
+    wpdis = (rho_t * disc).sum(-2) / np.where(denom > 0, denom, 1.0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        rho = np.exp(cum)  # unnormalised, for the unbiased estimators (may overflow to inf)
+        unbiased_is = (np.exp(last) * returns).mean(-1)
+        unbiased_pdis = (rho * disc * mask).sum(-1).mean(-1)
+    return {
+        "is": unbiased_is,
+        "pdis": unbiased_pdis,
+        "wis": (w_traj * returns).sum(-1) / w_traj.sum(-1),
+        "wpdis": wpdis.sum(-1),
+    }
+
+
+def effective_sample_size(log_weights: NDArray[Any]) -> float:
+    r""":math:`(\sum w)^2 / \sum w^2` from log-weights (scale-invariant)."""
+    w = np.exp(np.asarray(log_weights, np.float64) - np.max(log_weights))
+    return float(w.sum() ** 2 / (w**2).sum())
+
+
+def bootstrap_interval(samples: NDArray[Any], level: float = 0.95) -> tuple[float, float]:
+    """Percentile interval of bootstrap replicates."""
+    alpha = (1.0 - level) / 2.0
+    finite = np.asarray(samples)[np.isfinite(samples)]
+    if finite.size == 0:
+        return (math.nan, math.nan)
+    return float(np.quantile(finite, alpha)), float(np.quantile(finite, 1.0 - alpha))
+
+
+def step_log_ratios(
+    dataset: OfflineDataset,
+    target_log_prob: LogProb,
+    behavior_log_probs: Sequence[NDArray[Any]],
+) -> list[NDArray[np.float64]]:
+    r"""Per-episode arrays of :math:`\log w_t = \log\pi_e(a_t|s_t) - \log\pi_b(a_t|s_t)`."""
+    out = []
+    for i, (ep, lp_b) in enumerate(zip(dataset.episodes, behavior_log_probs, strict=True)):
+        lp_e = np.asarray(target_log_prob(ep.observations[:-1], ep.actions), np.float64)
+        if lp_e.shape != (ep.length,) or np.shape(lp_b) != (ep.length,):
+            raise ValueError(
+                f"episode {i}: log-probabilities must have shape ({ep.length},), got "
+                f"target {lp_e.shape} and behaviour {np.shape(lp_b)}"
+            )
+        out.append(lp_e - np.asarray(lp_b, np.float64))
+    return out
+
+
+def importance_sampling_estimates(
+    dataset: OfflineDataset,
+    target_log_prob: LogProb,
+    behavior_log_probs: Sequence[NDArray[Any]],
+    gamma: float,
+    rng: np.random.Generator,
+    n_bootstrap: int = 1000,
+    level: float = 0.95,
+) -> dict[str, OPEResult]:
+    """IS, per-decision IS, WIS and weighted PDIS, keys ``is, pdis, wis, wpdis``."""
+    padded = _pad(dataset, step_log_ratios(dataset, target_log_prob, behavior_log_probs), gamma)
+    n = dataset.n_episodes
+    point = _estimates(padded, np.arange(n)[None])
+    boot = _estimates(padded, rng.integers(0, n, size=(n_bootstrap, n)))
+    last = padded.cum_log_ratio[:, -1]
+    ess = effective_sample_size(last)
+    w = np.exp(last - last.max())
+    share = float(w.max() / w.sum())
+    results = {}
+    for name, value in point.items():
+        low, high = bootstrap_interval(boot[name], level)
+        results[name] = OPEResult(float(value[0]), low, high, ess, share, n)
+    return results
+
+
+# ---------------------------------------------------------------------- behaviour density
+class ConditionalGaussian(torch.nn.Module):
+    r"""Diagonal Gaussian :math:`\pi_b(a|s) = \mathcal N(\mu(s), \mathrm{diag}\,\sigma(s)^2)`.
+
+    States and actions are standardised with statistics of the fitting data; :meth:`log_prob`
+    returns the density in dataset units (the standardisation Jacobian included).
+    """
+
+    obs_mean: torch.Tensor
+    obs_std: torch.Tensor
+    act_mean: torch.Tensor
+    act_std: torch.Tensor
+
+    def __init__(
+        self,
+        obs_mean: NDArray[Any],
+        obs_std: NDArray[Any],
+        act_mean: NDArray[Any],
+        act_std: NDArray[Any],
+        hidden: Sequence[int],
+        generator: torch.Generator,
+    ) -> None:
+        super().__init__()
+        self.register_buffer("obs_mean", torch.as_tensor(obs_mean, dtype=torch.float32))
+        self.register_buffer("obs_std", torch.as_tensor(obs_std, dtype=torch.float32))
+        self.register_buffer("act_mean", torch.as_tensor(act_mean, dtype=torch.float32))
+        self.register_buffer("act_std", torch.as_tensor(act_std, dtype=torch.float32))
+        self.action_dim = len(act_mean)
+        self.body = make_mlp(len(obs_mean), hidden, 2 * self.action_dim, generator)
+
+    def forward(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+        """Log-density ``(N,)`` in dataset units."""
+        x = (obs - self.obs_mean) / self.obs_std
+        z = (actions - self.act_mean) / self.act_std
+        mean, log_std = self.body(x).chunk(2, dim=-1)
+        log_std = log_std.clamp(-7.0, 3.0)
+        return gaussian_log_prob(z, mean, log_std).sum(-1) - torch.log(self.act_std).sum()
+
+    @torch.no_grad()
+    def log_prob(self, obs: NDArray[Any], actions: NDArray[Any]) -> NDArray[np.float64]:
+        """Log-density of dataset-unit actions, numpy in and out."""
+        lp = self(
+            torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(actions, dtype=torch.float32)
+        )
+        return np.asarray(lp.double().numpy(), np.float64)
+
+
+def fit_conditional_gaussian(
+    dataset: OfflineDataset,
+    seed: int = 0,
+    hidden: Sequence[int] = (64, 64),
+    steps: int = 3000,
+    lr: float = 1e-3,
+    batch_size: int = 512,
+    validation_fraction: float = 0.2,
+) -> ConditionalGaussian:
+    """Maximum-likelihood fit with early stopping on held-out episodes (best validation NLL)."""
+    rng = np.random.default_rng(seed)
+    fit, val = (
+        dataset.split(validation_fraction, rng) if dataset.n_episodes >= 5 else (dataset, dataset)
+    )
+    tr, tv = fit.transitions(), val.transitions()
+    gen = torch.Generator().manual_seed(seed)
+    model = ConditionalGaussian(
+        tr.observations.mean(0),
+        tr.observations.std(0) + 1e-6,
+        tr.actions.mean(0),
+        tr.actions.std(0) + 1e-6,
+        hidden,
+        gen,
+    )
+    obs, act = torch.as_tensor(tr.observations), torch.as_tensor(tr.actions)
+    vobs, vact = torch.as_tensor(tv.observations), torch.as_tensor(tv.actions)
+    optimizer = torch.optim.Adam(model.parameters(), lr=lr)
+    best, best_state = math.inf, {k: v.clone() for k, v in model.state_dict().items()}
+    for step in range(steps):
+        index = torch.randint(len(obs), (min(batch_size, len(obs)),), generator=gen)
+        loss = -model(obs[index], act[index]).mean()
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        if step % 100 == 99 or step == steps - 1:
+            with torch.no_grad():
+                val_nll = float(-model(vobs, vact).mean())
+            if val_nll < best:
+                best, best_state = val_nll, {k: v.clone() for k, v in model.state_dict().items()}
+    model.load_state_dict(best_state)
+    return model
+
+
+def behavior_log_probs(
+    data: OfflineDataset,
+    fit_data: OfflineDataset | None = None,
+    seed: int = 0,
+    n_folds: int = 2,
+    log_prob_floor: float = -10.0,
+) -> list[NDArray[np.float64]]:
+    r"""Per-episode :math:`\log\pi_b(a_t|s_t)`: logged if available, else estimated.
+
+    Estimated densities are cross-fitted: with ``fit_data`` (episodes disjoint from ``data``)
+    one model is fitted on it; without, ``n_folds`` models are fitted, each on the other folds
+    of ``data``. Values are floored at ``log_prob_floor`` so one unlikely action cannot create
+    an unbounded weight.
+    """
+    if data.has_behavior_log_prob:
+        return [np.asarray(ep.behavior_log_prob, np.float64) for ep in data.episodes]
+    out: list[NDArray[np.float64] | None] = [None] * data.n_episodes
+    if fit_data is not None:
+        models = [(fit_conditional_gaussian(fit_data, seed), np.arange(data.n_episodes))]
+    else:
+        if data.n_episodes < n_folds:
+            raise ValueError(f"cross-fitting needs at least {n_folds} episodes")
+        folds = np.array_split(np.random.default_rng(seed).permutation(data.n_episodes), n_folds)
+        models = []
+        for k, fold in enumerate(folds):
+            rest = np.setdiff1d(np.arange(data.n_episodes), fold)
+            models.append((fit_conditional_gaussian(data.subset(rest), seed + k), fold))
+    for model, indices in models:
+        for i in indices:
+            ep = data.episodes[int(i)]
+            lp = model.log_prob(ep.observations[:-1], ep.actions)
+            out[int(i)] = np.maximum(lp, log_prob_floor)
+    return [np.asarray(x) for x in out]
+
+
+# ---------------------------------------------------------------------- FQE
+@dataclass(frozen=True, slots=True)
+class FQEConfig:
+    """Fitted Q evaluation settings (d3rlpy FQE: lr 1e-4, batch 100, target every 100)."""
+
+    hidden: tuple[int, ...] = (256, 256)
+    """Hidden widths of the Q network."""
+    lr: float = 1e-4
+    """Adam learning rate (d3rlpy 1e-4)."""
+    batch_size: int = 100
+    """Transitions per step (d3rlpy 100)."""
+    steps: int = 20_000
+    """Gradient steps."""
+    target_update_every: int = 100
+    """Hard target-network update period (d3rlpy 100)."""
+    n_action_samples: int = 20
+    """Draws of a' ~ pi_e per next state for the expectation (fixed bank, drawn once)."""
+    finite_horizon: bool = True
+    """If all episodes are cut at one horizon H, add t/H as an input and stop at H (the value
+    of a finite-horizon problem is not stationary)."""
+
+    def __post_init__(self) -> None:
+        if self.steps < 1 or self.batch_size < 1 or self.target_update_every < 1:
+            raise ValueError("steps, batch_size and target_update_every must be >= 1")
+        if self.lr <= 0 or self.n_action_samples < 1:
+            raise ValueError("lr must be > 0 and n_action_samples >= 1")
+
+
+def _fqe_inputs(
+    dataset: OfflineDataset, sample: Sampler, config: FQEConfig, rng: np.random.Generator
+) -> dict[str, torch.Tensor]:
+    tr = dataset.transitions()
+    lengths = {ep.length for ep in dataset.episodes}
+    horizon = lengths.pop() if config.finite_horizon and len(lengths) == 1 else None
+    obs_mean, obs_std = tr.observations.mean(0), tr.observations.std(0) + 1e-6
+    act_mean, act_std = tr.actions.mean(0), tr.actions.std(0) + 1e-6
+
+    def states(obs: NDArray[Any], steps: NDArray[Any]) -> torch.Tensor:
+        x = (obs - obs_mean) / obs_std
+        if horizon is not None:
+            x = np.concatenate([x, (steps / horizon)[:, None]], axis=1)
+        return torch.as_tensor(x, dtype=torch.float32)
+
+    def actions(a: NDArray[Any]) -> torch.Tensor:
+        return torch.as_tensor((a - act_mean) / act_std, dtype=torch.float32)
+
+    n = config.n_action_samples
+    terminal = tr.terminals.copy()
+    if horizon is not None:  # the finite-horizon value stops at H
+        terminal = np.where(tr.step_index == horizon - 1, 1.0, terminal)
+    first = np.stack([ep.observations[0] for ep in dataset.episodes])
+    return {
+        "s": states(tr.observations, tr.step_index),
+        "a": actions(tr.actions),
+        "r": torch.as_tensor(tr.rewards, dtype=torch.float32),
+        "s_next": states(tr.next_observations, tr.step_index + 1),
+        "a_next": actions(sample(tr.next_observations, n, rng)),
+        "done": torch.as_tensor(terminal, dtype=torch.float32),
+        "s0": states(first, np.zeros(len(first))),
+        "a0": actions(sample(first, n, rng)),
+    }
+
+
+def fitted_q_evaluation(
+    dataset: OfflineDataset,
+    sample: Sampler,
+    gamma: float,
+    config: FQEConfig | None = None,
+    seed: int = 0,
+    n_bootstrap: int = 1000,
+    level: float = 0.95,
+) -> OPEResult:
+    r"""FQE estimate of the policy with sampler ``sample`` (module docstring).
+
+    The confidence interval bootstraps the initial-state values :math:`\hat V(s_0^{(i)})` of
+    the fitted Q; it reflects the spread of start states, not the regression error.
+    """
+    config = config or FQEConfig()
+    rng = np.random.default_rng(seed)
+    data = _fqe_inputs(dataset, sample, config, rng)
+    gen = torch.Generator().manual_seed(seed)
+    q = CriticEnsemble(data["s"].shape[1], data["a"].shape[1], config.hidden, 1, gen)
+    q_target = CriticEnsemble(data["s"].shape[1], data["a"].shape[1], config.hidden, 1, gen)
+    q_target.load_state_dict(q.state_dict())
+    q_target.requires_grad_(False)
+    optimizer = torch.optim.Adam(q.parameters(), lr=config.lr)
+    n = data["s"].shape[0]
+    for step in range(config.steps):
+        if step % config.target_update_every == 0:
+            q_target.load_state_dict(q.state_dict())
+        idx = torch.randint(n, (config.batch_size,), generator=gen)
+        with torch.no_grad():
+            v_next = q_target(data["s_next"][idx], data["a_next"][idx])[0].mean(-1)
+            y = data["r"][idx] + gamma * (1.0 - data["done"][idx]) * v_next
+        loss = ((q(data["s"][idx], data["a"][idx])[0] - y) ** 2).mean()
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+    with torch.no_grad():
+        v0 = q(data["s0"], data["a0"])[0].mean(-1).double().numpy()
+    boot = v0[rng.integers(0, len(v0), size=(n_bootstrap, len(v0)))].mean(-1)
+    low, high = bootstrap_interval(boot, level)
+    return OPEResult(float(v0.mean()), low, high, float(len(v0)), 1.0 / len(v0), len(v0))

@@ -1,0 +1,231 @@
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from neurorl.offline.cql import CQL, CQLConfig, cql_logsumexp
+from neurorl.offline.dataset import Transitions
+from neurorl.offline.nets import CriticEnsemble, TanhGaussianActor, soft_update
+from neurorl.offline.sampler import Batch, TransitionSampler
+from neurorl.offline.td3_bc import TD3BC, TD3BCConfig
+
+
+@pytest.fixture(autouse=True)
+def _deterministic():
+    torch.set_num_threads(1)
+    torch.use_deterministic_algorithms(True)
+    yield
+    torch.use_deterministic_algorithms(False)
+
+
+def random_transitions(n=512, d_s=3, d_a=2, seed=0):
+    rng = np.random.default_rng(seed)
+    return Transitions(
+        observations=rng.normal(size=(n, d_s)).astype(np.float32),
+        actions=rng.uniform(-1, 1, size=(n, d_a)).astype(np.float32),
+        rewards=rng.normal(size=n).astype(np.float32),
+        next_observations=rng.normal(size=(n, d_s)).astype(np.float32),
+        terminals=(rng.uniform(size=n) < 0.1).astype(np.float32),
+        episode_index=np.zeros(n, np.int64),
+        step_index=np.arange(n),
+    )
+
+
+class ConstantCritic(torch.nn.Module):
+    """Q(s, a) = c for every input, with the CriticEnsemble call signature."""
+
+    def __init__(self, value, n_critics=2):
+        super().__init__()
+        self.value = value
+        self.n_critics = n_critics
+        self.dummy = torch.nn.Parameter(torch.zeros(()))
+
+    def forward(self, obs, actions, members=None):
+        k = 1 if members is not None else self.n_critics
+        shape = (k, *actions.shape[:-1])
+        return torch.full(shape, self.value) + 0.0 * actions.sum(-1) + self.dummy
+
+
+def test_critic_ensemble_equals_separate_linear_stacks():
+    gen = torch.Generator().manual_seed(0)
+    critic = CriticEnsemble(3, 2, (8, 8), 2, gen)
+    obs = torch.randn(5, 3, generator=gen)
+    acts = torch.randn(5, 4, 2, generator=gen)
+    q = critic(obs, acts)
+    assert q.shape == (2, 5, 4)
+    for k in range(2):
+        w1 = torch.cat([critic.w_state[k], critic.w_action[k]])  # (d_s + d_a, H)
+        x = torch.cat([obs.unsqueeze(1).expand(-1, 4, -1), acts], -1)
+        h = torch.relu(x @ w1 + critic.b_in[k])
+        h = torch.relu(h @ critic.weights[0][k] + critic.biases[0][k])
+        ref = (h @ critic.weights[1][k] + critic.biases[1][k])[..., 0]
+        torch.testing.assert_close(q[k], ref)
+    torch.testing.assert_close(critic(obs, acts[:, 0]), q[..., 0])
+
+
+def test_td3bc_lambda_on_constant_critic():
+    agent = TD3BC.build(3, 2, TD3BCConfig(alpha=2.5), seed=0)
+    agent.critic = ConstantCritic(-4.0)
+    batch = TransitionSampler(random_transitions(), seed=0).sample(64)
+    loss = agent.compute_actor_loss(batch)
+    assert float(loss.lambda_) == pytest.approx(2.5 / 4.0)
+    pi = agent.actor(batch.observations)
+    bc = float(((pi - batch.actions) ** 2).mean().detach())
+    assert float(loss.loss) == pytest.approx(-(2.5 / 4.0) * -4.0 + bc, rel=1e-6)
+
+
+def test_td3bc_alpha_zero_is_behaviour_cloning_of_linear_policy():
+    rng = np.random.default_rng(0)
+    n, d_s, d_a = 2048, 3, 2
+    weights = np.array([[0.5, -0.3], [0.2, 0.4], [-0.4, 0.1]], np.float32)
+    obs = rng.normal(size=(n, d_s)).astype(np.float32)
+    tr = random_transitions(n, d_s, d_a)._replace(observations=obs, actions=obs @ weights * 0.5)
+    sampler = TransitionSampler(tr, seed=1)
+    config = TD3BCConfig(alpha=0.0, hidden=(32, 32), actor_lr=3e-3, policy_freq=1)
+    agent = TD3BC.build(d_s, d_a, config, seed=0)
+    for _ in range(600):
+        agent.update(sampler.sample(128))
+    test_obs = torch.as_tensor(rng.normal(size=(256, d_s)).astype(np.float32))
+    pred = agent.act(test_obs).numpy()
+    expected = test_obs.numpy() @ weights * 0.5
+    assert np.mean((pred - expected) ** 2) < 2e-3
+    # the critic never influenced the actor: lambda is 0 throughout
+    assert agent.update(sampler.sample(256))["train/lambda"] == 0.0
+
+
+def test_soft_update_moves_targets_by_tau():
+    gen = torch.Generator().manual_seed(0)
+    source = CriticEnsemble(3, 2, (4,), 2, gen)
+    target = CriticEnsemble(3, 2, (4,), 2, gen)
+    before = [p.detach().clone() for p in target.parameters()]
+    soft_update(target, source, 0.1)
+    for t, b, s in zip(target.parameters(), before, source.parameters(), strict=True):
+        torch.testing.assert_close(t, 0.9 * b + 0.1 * s)
+
+
+def test_td3bc_targets_move_only_on_actor_steps():
+    agent = TD3BC.build(3, 2, TD3BCConfig(hidden=(8,), tau=0.25), seed=0)
+    sampler = TransitionSampler(random_transitions(), seed=0)
+    before = [p.clone() for p in agent.critic_target.parameters()]
+    agent.update(sampler.sample(32))  # critic-only step
+    for t, b in zip(agent.critic_target.parameters(), before, strict=True):
+        torch.testing.assert_close(t, b)
+    agent.update(sampler.sample(32))  # actor step: critic update, then targets
+    online = [p.detach().clone() for p in agent.critic.parameters()]
+    for t, b, s in zip(agent.critic_target.parameters(), before, online, strict=True):
+        torch.testing.assert_close(t, 0.75 * b + 0.25 * s)
+
+
+@pytest.mark.parametrize("temperature", [1.0, 0.5, 2.0])
+def test_cql_logsumexp_on_constant_q(temperature):
+    q = torch.full((2, 7, 30), 1.7)
+    value = cql_logsumexp(q, None, temperature)
+    torch.testing.assert_close(value, torch.full((2, 7), 1.7 + temperature * math.log(30)))
+
+
+def test_cql_gap_on_constant_critic_with_importance_correction():
+    d_a, n = 2, 10
+    config = CQLConfig(hidden=(8,), n_action_samples=n, cql_temperature=1.0)
+    agent = CQL.build(3, d_a, config, seed=0)
+    agent.critic = ConstantCritic(3.0)
+    agent.critic_target = ConstantCritic(3.0)
+    batch = TransitionSampler(random_transitions(d_a=d_a), seed=0).sample(16)
+    draws = agent.draw_policy(batch)
+    loss = agent.compute_critic_loss(batch, draws)
+    # log-sum-exp of (Q - log q) over the 3N samples, minus mean Q(s, a_data) = 3
+    log_q = torch.cat(
+        [
+            torch.full((16, n), -d_a * math.log(2.0)),
+            draws.at_state.log_prob,
+            draws.at_next_state.log_prob,
+        ],
+        1,
+    )
+    expected = torch.logsumexp(3.0 - log_q, dim=1).mean() - 3.0
+    torch.testing.assert_close(loss.gap, expected.repeat(2))
+    no_is = CQL.build(3, d_a, CQLConfig(hidden=(8,), importance_sampling=False), seed=0)
+    no_is.critic = ConstantCritic(3.0)
+    no_is.critic_target = ConstantCritic(3.0)
+    gap = no_is.compute_critic_loss(batch).gap
+    torch.testing.assert_close(gap, torch.full((2,), math.log(30.0)))
+
+
+def test_tanh_gaussian_log_prob_matches_sample_density():
+    gen = torch.Generator().manual_seed(0)
+    actor = TanhGaussianActor(3, 2, (16,), gen)
+    obs = torch.randn(6, 3, generator=gen)
+    sample = actor.sample(obs, 4, gen)
+    direct = torch.stack([actor.log_prob(obs, sample.actions[:, j]) for j in range(4)], 1)
+    torch.testing.assert_close(direct, sample.log_prob, rtol=1e-4, atol=1e-4)
+
+
+def test_cql_lagrange_is_an_explicit_step():
+    config = CQLConfig(hidden=(8,), lagrange=True, lagrange_lr=0.1, lagrange_threshold=1e6)
+    agent = CQL.build(3, 2, config, seed=0)
+    sampler = TransitionSampler(random_transitions(), seed=0)
+    before = float(agent.log_lagrange)
+    out = agent.update(sampler.sample(32))
+    # gap far below the threshold: dual ascent shrinks alpha'
+    assert float(agent.log_lagrange) < before
+    assert out["train/alpha_prime"] < 1.0
+    # the loss computation alone does not change alpha'
+    value = float(agent.log_lagrange)
+    agent.compute_critic_loss(sampler.sample(32))
+    assert float(agent.log_lagrange) == value
+
+
+@pytest.mark.parametrize("algo", ["td3bc", "cql"])
+def test_update_returns_floats_and_is_deterministic(algo):
+    def run(seed):
+        agent = (TD3BC.build if algo == "td3bc" else CQL.build)(
+            3, 2, TD3BCConfig(hidden=(16,)) if algo == "td3bc" else CQLConfig(hidden=(16,)), seed
+        )
+        sampler = TransitionSampler(random_transitions(), seed=seed)
+        return [agent.update(sampler.sample(32)) for _ in range(4)]
+
+    a, b, c = run(0), run(0), run(1)
+    assert all(isinstance(v, float) for v in a[-1].values())
+    assert a == b
+    assert a != c
+
+
+@pytest.mark.parametrize("algo", ["td3bc", "cql"])
+def test_checkpoint_resume_gives_identical_updates(algo, tmp_path):
+    build = TD3BC.build if algo == "td3bc" else CQL.build
+    config = (
+        TD3BCConfig(hidden=(16,)) if algo == "td3bc" else CQLConfig(hidden=(16,), lagrange=True)
+    )
+    agent = build(3, 2, config, 0)
+    sampler = TransitionSampler(random_transitions(), seed=0)
+    for _ in range(5):
+        agent.update(sampler.sample(32))
+    torch.save({"agent": agent.state_dict(), "sampler": sampler.state_dict()}, tmp_path / "c.pt")
+    reference = [agent.update(sampler.sample(32)) for _ in range(5)]
+    state = torch.load(tmp_path / "c.pt", weights_only=False)
+    resumed = build(3, 2, config, 123)  # different init, overwritten by the checkpoint
+    resumed_sampler = TransitionSampler(random_transitions(), seed=99)
+    resumed.load_state_dict(state["agent"])
+    resumed_sampler.load_state_dict(state["sampler"])
+    again = [resumed.update(resumed_sampler.sample(32)) for _ in range(5)]
+    assert again == reference
+    for p, q in zip(agent.actor.parameters(), resumed.actor.parameters(), strict=True):
+        torch.testing.assert_close(p, q, rtol=0, atol=0)
+
+
+def test_batch_columns_round_trip():
+    tr = random_transitions(10)
+    batch = TransitionSampler(tr, 0).all()
+    assert isinstance(batch, Batch)
+    np.testing.assert_array_equal(batch.next_observations.numpy(), tr.next_observations)
+    np.testing.assert_array_equal(batch.terminals.numpy(), tr.terminals)
+    np.testing.assert_array_equal(batch.rewards.numpy(), tr.rewards)
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match="tau"):
+        TD3BCConfig(tau=0.0)
+    with pytest.raises(ValueError, match="n_action_samples"):
+        CQLConfig(n_action_samples=0)
+    with pytest.raises(ValueError, match="grad_clip"):
+        CQLConfig(grad_clip=-1.0)
