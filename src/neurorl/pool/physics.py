@@ -271,8 +271,10 @@ class ShotResult:
         if derivative:
             vel = v0 + acc * dt
             moving = (times >= starts[0]) & (times - starts[index] < dur)
-            return np.where(moving[:, None], vel, 0.0)
-        return r0 + v0 * dt + 0.5 * acc * dt * dt
+            out: FloatArray = np.where(moving[:, None], vel, 0.0)
+            return out
+        position: FloatArray = r0 + v0 * dt + 0.5 * acc * dt * dt
+        return position
 
 
 def strike(
@@ -487,6 +489,8 @@ def simulate(
         now += dt
         for k, b in enumerate(balls):
             _advance(b, motions[k], dt, physics)
+            acc, remaining, ending = motions[k]
+            motions[k] = (acc, remaining - dt, ending)
         if kind == BALL_BALL:
             contact = contact or (now, *((balls[i].pos + balls[j].pos) * 0.5))
         changed = _apply_event(balls, kind, i, j, lines, table, physics)
