@@ -18,6 +18,7 @@ Figures (names under ``figures/``; report numbers in brackets):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,12 @@ import pandas as pd
 
 from neurorl.experiments.registry import Claim
 from neurorl.runner.results import ResultsDir, write_json
+
+ADAPTATION_MODELS: dict[str, Callable[..., Any]] = {
+    "linear": lambda x, a, b: a + b * x,
+    "exponential": lambda x, c, amplitude, rate: c + amplitude * np.exp(-rate * x),
+}
+"""The two models of ``neurorl.pool.analysis.fit_adaptation``, in its parametrisation."""
 
 SUMMARY_METRICS = (
     "test_success_rate",
@@ -67,8 +74,13 @@ def summary(results: ResultsDir) -> dict[str, Any]:
     fits = adaptation_fits(results)
     if fits is not None:
         out["adaptation_fits"] = [
-            {"group": r.group, "model": r.model, "aic": float(r.aic), "best": bool(r.best)}
-            for r in fits.itertuples()
+            {
+                "group": str(r["group"]),
+                "model": str(r["model"]),
+                "aic": float(r["aic"]),
+                "best": bool(r["best"]),
+            }
+            for r in fits.to_dict("records")
         ]
     return out
 
@@ -94,9 +106,9 @@ def plot(results: ResultsDir) -> list[Path]:
     shots = _table(results, "agent_shots")
     crit = results.table("criterion").iloc[0]
     if losses is not None:
-        paths += [plot_losses(part, algo, out) for algo, part in losses.groupby("algo")]
+        paths += [plot_losses(part, str(algo), out) for algo, part in losses.groupby("algo")]
     if shots is not None:
-        paths += [plot_actions(part, algo, crit, out) for algo, part in shots.groupby("algo")]
+        paths += [plot_actions(part, str(algo), crit, out) for algo, part in shots.groupby("algo")]
     paths.append(plot_success(results.table("summary"), out))
     evaluations = _table(results, "training_eval")
     if evaluations is not None:
@@ -106,7 +118,9 @@ def plot(results: ResultsDir) -> list[Path]:
         paths.append(plot_ope(ope, results.table("summary"), out))
     rollouts = _table(results, "rollouts")
     if rollouts is not None:
-        paths += [animate_rollout(part, algo, crit, out) for algo, part in rollouts.groupby("algo")]
+        paths += [
+            animate_rollout(part, str(algo), crit, out) for algo, part in rollouts.groupby("algo")
+        ]
     fits = adaptation_fits(results)
     if fits is not None:
         paths.append(plot_adaptation(results.table("adaptation"), fits, out))
@@ -297,24 +311,21 @@ def animate_rollout(rows: pd.DataFrame, algo: str, crit: pd.Series, out: Path) -
 def plot_adaptation(curves: pd.DataFrame, fits: pd.DataFrame, out: Path) -> Path:
     """The agent's adaptation beside the human groups', with the fitted models [next step, ch. 6]."""
     plt = _pyplot()
-    from neurorl.pool.analysis import _exponential, _linear
-
-    models = {"linear": _linear, "exponential": _exponential}
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, source in zip(axes, ("human", "agent"), strict=True):
         part_all = curves[curves["source"] == source]
         for group, curve in part_all.groupby("group"):
             line = ax.plot(curve["trial"], curve["mean"], ".", ms=4, label=str(group))[0]
             rotated = curve[curve["block"].between(*_block_span(curves))]
-            for fit in fits[fits["group"] == group].itertuples():
+            for fit in fits[fits["group"] == group].to_dict("records"):
                 x = rotated["trial"].to_numpy(float)
-                y = models[str(fit.model)](x - x.min(), *fit.params)
+                y = ADAPTATION_MODELS[str(fit["model"])](x - x.min(), *list(fit["params"]))
                 ax.plot(
                     x,
                     y,
-                    "-" if fit.best else ":",
+                    "-" if fit["best"] else ":",
                     color=line.get_color(),
-                    label=f"{group}: {fit.model} (AIC {fit.aic:.1f})",
+                    label=f"{group}: {fit['model']} (AIC {fit['aic']:.1f})",
                 )
         ax.axhline(0, color="k", lw=0.6)
         xlabel = "trial" if source == "human" else "trial-equivalent of continued training"

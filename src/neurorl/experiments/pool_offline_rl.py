@@ -71,6 +71,11 @@ class PoolOfflineRLConfig:
     """Soft target-update rate; 0 keeps each algorithm's default (report, CQL: 0.001)."""
     cql_action_samples: int = 4
     """CQL sampled actions per group (report: 10; fewer keeps CPU runs short)."""
+    td3bc_alpha: float = 0.5
+    """TD3+BC trade-off alpha (paper and report: 2.5, which drives the cue angle to the action
+    bound on this data; see the docs)."""
+    fqe_steps: int = 1500
+    """Gradient steps of fitted Q evaluation (0: skip FQE)."""
     failure_reward: float = 0.0
     """Terminal reward of a failed shot (0; -1 for the report's 'learning from failure')."""
     state_scaler: Literal["standard", "minmax"] = "standard"
@@ -119,6 +124,8 @@ class PoolOfflineRLConfig:
             raise ValueError("need learning_rate >= 0, 0 <= tau <= 1 and 0 < lr_decay <= 1")
         if self.eval_every < 1 or self.adaptation_steps < self.adaptation_points:
             raise ValueError("need eval_every >= 1 and adaptation_steps >= adaptation_points")
+        if self.td3bc_alpha < 0 or self.fqe_steps < 0:
+            raise ValueError("td3bc_alpha and fqe_steps must be >= 0")
         if self.ope_target_sigma <= 0:
             raise ValueError(f"ope_target_sigma must be > 0, got {self.ope_target_sigma}")
 
@@ -135,6 +142,8 @@ REPORT = PoolOfflineRLConfig(
     lr_decay_every=150_000,
     tau=1e-3,
     cql_action_samples=10,
+    td3bc_alpha=2.5,
+    fqe_steps=20_000,
     state_scaler="minmax",
     eval_every=25_000,
     adaptation_steps=100_000,
@@ -182,6 +191,7 @@ def _quick(config: PoolOfflineRLConfig) -> PoolOfflineRLConfig:
         eval_every=30,
         n_eval_shots=20,
         cql_action_samples=2,
+        fqe_steps=50,
         adaptation_steps=40,
         adaptation_points=4,
     )

@@ -25,12 +25,13 @@ def build_algorithm(
     learning_rate: float = 0.0,
     tau: float = 0.0,
     cql_action_samples: int = 10,
+    td3bc_alpha: float = 2.5,
 ) -> Any:
     """A fresh ``TD3BC`` or ``CQL`` (2-D actions); ``learning_rate``/``tau`` 0 keep the defaults."""
     if algo == "td3bc":
         from neurorl.offline.td3_bc import TD3BC, TD3BCConfig
 
-        td3 = TD3BCConfig(hidden=hidden, batch_size=batch_size)
+        td3 = TD3BCConfig(hidden=hidden, batch_size=batch_size, alpha=td3bc_alpha)
         if learning_rate > 0:
             td3 = replace(td3, actor_lr=learning_rate, critic_lr=learning_rate)
         if tau > 0:

@@ -274,13 +274,15 @@ def agent_tables(config: Any, study: StudyData, algo: str, seed: int) -> dict[st
             "simulator_success": sim,
         }
     )
-    ope = ope_table(config, study, agent, train_ds, test, result, algo)
+    ope = ope_table(config, study, agent, (train_ds, test_ds), result, algo, seed)
     rates = {
         "test_success_rate": float(shots["metric_success"].mean()),
         "hard_range_success_rate": float(shots["hard_success"].mean()),
         "simulator_success_rate": float(sim.mean()),
     }
-    rates |= {f"{row.estimator}_estimate": float(row.estimate) for row in ope.itertuples()}
+    rates |= {
+        f"{row['estimator']}_estimate": float(row["estimate"]) for row in ope.to_dict("records")
+    }
     summary = pd.DataFrame(
         [(algo, k, v) for k, v in rates.items()], columns=["source", "metric", "value"]
     )
@@ -298,14 +300,18 @@ def ope_table(
     config: Any,
     study: StudyData,
     agent: TrainedAgent,
-    train_ds: OfflineDataset,
-    test: WindowArrays,
+    splits: tuple[OfflineDataset, OfflineDataset],
     result: RolloutResult,
     algo: str,
+    seed: int,
 ) -> pd.DataFrame:
-    """Shot-level WIS (and FQE when ``neurorl.offline.ope`` has it) next to the simulator."""
+    """Shot-level WIS and FQE (``neurorl.offline.ope``) of the agent, on the test shots.
+
+    FQE evaluates the agent acting at every step of the recorded test windows (gamma = 1, so the
+    value is the expected terminal reward, the success probability when failures pay 0).
+    """
     norm, n = agent.normalizer, study.mdp.n_before
-    train = WindowArrays.of(train_ds)
+    train, test = WindowArrays.of(splits[0]), WindowArrays.of(splits[1])
     behaviour = GaussianBehaviour.fit(
         norm.normalize_observation(train.observations[:, 0]).astype(float),
         norm.normalize_action(train.actions[:, n]).astype(float),
@@ -317,6 +323,29 @@ def ope_table(
         behaviour, contexts, logged, test.success.astype(float), target, config.ope_target_sigma
     )
     rows = [{"algo": algo, "estimator": "wis", **wis}]
+    if config.fqe_steps > 0:
+        from neurorl.offline.ope import FQEConfig, fitted_q_evaluation
+
+        def sample(obs: FloatArray, n_samples: int, rng: np.random.Generator) -> FloatArray:
+            actions = agent(np.asarray(obs, float))
+            return np.repeat(actions[:, None, :], n_samples, axis=1)  # deterministic agent
+
+        fqe_config = FQEConfig(
+            hidden=tuple(config.hidden), steps=config.fqe_steps, n_action_samples=1
+        )
+        fqe = fitted_q_evaluation(
+            splits[1], sample, 1.0, fqe_config, seed=seed % 2**31, n_bootstrap=200
+        )
+        rows.append(
+            {
+                "algo": algo,
+                "estimator": "fqe",
+                "estimate": fqe.estimate,
+                "ess": fqe.ess,
+                "max_weight_share": fqe.max_weight_share,
+                "n": float(fqe.n_episodes),
+            }
+        )
     return pd.DataFrame(rows)
 
 

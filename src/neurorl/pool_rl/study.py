@@ -4,7 +4,8 @@ The recordings are either simulated (``neurorl.pool.participants``: the 40-parti
 10-block, 5-degree-rotation study) or read from a directory of real recordings in the layout of
 :mod:`neurorl.pool.dataset`. The MDP comes from :func:`neurorl.pool.mdp.build_mdp` (80/20 split
 by shot, stratified by participant and block). The layout used to execute actions in the shot
-simulator is read off the recorded states (ball positions, the pocket nearest ``cornerpos``).
+simulator is read off the mean recorded first state (ball positions, the pocket nearest
+``cornerpos``; :func:`neurorl.pool.mdp.layout_from_observation`).
 """
 
 from __future__ import annotations
@@ -19,9 +20,9 @@ from numpy.typing import NDArray
 
 from neurorl.offline import Normalizer, OfflineDataset
 from neurorl.pool.dataset import Recordings, load_recordings
-from neurorl.pool.mdp import MDPConfig, build_mdp
+from neurorl.pool.mdp import MDPConfig, build_mdp, layout_from_observation
 from neurorl.pool.participants import RecorderConfig, StudyConfig, record_study, simulate_study
-from neurorl.pool.physics import Layout, Table
+from neurorl.pool.physics import Layout
 
 BASELINE_BLOCKS = (1, 2, 3)
 """Blocks before the rotation (report §3.2)."""
@@ -106,23 +107,6 @@ def load_or_simulate(
     return Recordings(frame, recorder.sample_rate, meta)
 
 
-def layout_from_states(names: tuple[str, ...], states: NDArray[np.float64]) -> Layout:
-    """The task layout seen in the states ``(N, d_s)``: mean ball positions, nearest pocket."""
-    lookup = {n: i for i, n in enumerate(names)}
-    mean = states.mean(axis=0)
-
-    def xz(variable: str) -> tuple[float, float]:
-        return float(mean[lookup[f"{variable}_x"]]), float(mean[lookup[f"{variable}_z"]])
-
-    table = Table()
-    corner = np.array(xz("cornerpos"))
-    pockets = table.pocket_centres()
-    pocket = int(np.argmin(np.hypot(*(pockets - corner).T)))
-    return Layout(
-        cue_ball=xz("cueballpos"), target_ball=xz("targetballpos"), pocket=pocket, table=table
-    )
-
-
 @dataclass(frozen=True, slots=True)
 class StudyData:
     """Everything the units need, built once per (data, window, dims, seed)."""
@@ -179,8 +163,8 @@ def study_data(
         seed=seed,
     )
     dataset, _ = build_mdp(recordings, mdp)
-    states = np.concatenate([ep.observations[:1] for ep in dataset.episodes]).astype(float)
-    layout = layout_from_states(tuple(dataset.observation_names), states)
+    first_states = np.concatenate([ep.observations[:1] for ep in dataset.episodes]).astype(float)
+    layout = layout_from_observation(first_states.mean(axis=0), dataset.observation_names)
     if not math.isfinite(layout.ghost_ball_angle()):
         raise ValueError("the recorded layout has no finite aim angle")
     out = StudyData(dataset, recordings.sample_rate, mdp, layout, recordings)

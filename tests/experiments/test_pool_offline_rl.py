@@ -1,0 +1,276 @@
+"""pool-offline-rl: success metric, cue rollout, WIS, training loop, end-to-end runs."""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from neurorl.experiments.pool_offline_rl import PoolOfflineRLConfig
+from neurorl.pool_rl.evaluation import (
+    CueColumns,
+    GaussianBehaviour,
+    SuccessCriterion,
+    cue_step,
+    fit_success_criterion,
+    initial_cue_speed,
+    rollout_policy,
+    shot_level_wis,
+    weighted_importance_sampling,
+)
+from neurorl.pool_rl.training import Schedule, train
+
+torch.set_num_threads(1)
+
+PLANAR_NAMES = tuple(
+    f"{v}_{a}"
+    for v in (
+        "cueballpos",
+        "cueballvel",
+        "targetballpos",
+        "cornerpos",
+        "cueposfront",
+        "cueposback",
+        "cuedir",
+    )
+    for a in ("x", "z")
+)
+
+
+# ---------------------------------------------------------------------- success metric
+def test_success_needs_angle_in_range_and_force_above_threshold():
+    crit = SuccessCriterion(
+        angle_range=(104.0, 106.0), hard_range=(104.5, 105.5), force_threshold=0.1
+    )
+    theta = [103.99, 104.0, 105.0, 106.0, 106.01, 105.0, 104.2]
+    force = [1.0, 1.0, 1.0, 1.0, 1.0, 0.1, 0.5]
+    assert crit.success(theta, force).tolist() == [False, True, True, True, False, False, True]
+    assert crit.success(theta, force, hard=True).tolist() == [
+        False,
+        False,
+        True,
+        False,
+        False,
+        False,
+        False,
+    ]
+
+
+def test_criterion_is_fitted_on_successful_shots_only():
+    theta = np.concatenate([np.arange(101.0), np.full(50, 500.0)])  # failures far away
+    force = np.concatenate([np.linspace(0.0, 1.0, 101), np.full(50, -9.0)])
+    success = np.arange(151) < 101
+    crit = fit_success_criterion(theta, force, success, (0.05, 0.95), (0.25, 0.75), 0.1)
+    # linear-interpolation quantiles of 0..100 are 100 q; of linspace(0, 1, 101) are q
+    assert crit.angle_range == pytest.approx((5.0, 95.0))
+    assert crit.hard_range == pytest.approx((25.0, 75.0))
+    assert crit.force_threshold == pytest.approx(0.1)
+
+
+def test_criterion_errors_are_clear():
+    with pytest.raises(ValueError, match="no successful shot"):
+        fit_success_criterion([1.0], [1.0], [False])
+    with pytest.raises(ValueError, match="hard_quantiles"):
+        fit_success_criterion([1.0], [1.0], [True], hard_quantiles=(0.8, 0.2))
+    with pytest.raises(ValueError, match="lo <= hi"):
+        SuccessCriterion((2.0, 1.0), (1.0, 1.0), 0.0)
+
+
+# ---------------------------------------------------------------------- rollout
+def straight_stroke(n_frames=6, rate=90.0, accel=9.0, v_start=0.5, theta_deg=105.0, length=1.2):
+    """A cue pushed along a fixed direction with constant acceleration: positions, actions."""
+    theta = math.radians(theta_deg)
+    unit = np.array([math.cos(theta), math.sin(theta)])
+    dt = 1.0 / rate
+    times = np.arange(-1, n_frames + 1) * dt  # one extra sample before the window
+    s = v_start * times + 0.5 * accel * times**2
+    front = np.array([0.04, -0.5]) + s[:, None] * unit
+    states = np.zeros((len(times), len(PLANAR_NAMES)))
+    cols = CueColumns.from_names(PLANAR_NAMES)
+    states[:, list(cols.front)] = front
+    states[:, list(cols.direction)] = length * unit
+    states[:, list(cols.back)] = front - length * unit
+    states[:, 0:2] = (0.04, -0.32)  # cue ball
+    speed = np.diff(s) * rate  # V_t for samples 0 .. n_frames (backward differences)
+    force = np.diff(speed)  # F_t = V_{t+1} - V_t, m = 1
+    window = states[1:]  # samples 0 .. n_frames
+    actions = np.stack([np.full(n_frames, theta_deg), force], axis=1)
+    return window, actions, speed, cols
+
+
+def test_initial_speed_is_recovered_from_the_first_two_samples():
+    window, actions, speed, cols = straight_stroke()
+    v0 = initial_cue_speed(window[None], actions[None], cols, 90.0)
+    assert v0[0] == pytest.approx(speed[0], abs=1e-9)
+
+
+def test_rollout_with_the_recorded_actions_reproduces_the_recorded_cue():
+    window, actions, speed, cols = straight_stroke(n_frames=5)
+    calls = {"t": 0}
+
+    def replay(states):
+        t = calls["t"]
+        calls["t"] += 1
+        return np.repeat(actions[min(t, len(actions) - 1)][None], len(states), axis=0)
+
+    v0 = initial_cue_speed(window[None], actions[None], cols, 90.0)
+    result = rollout_policy(replay, window[None], v0, cols, n_steps=4, sample_rate=90.0)
+    np.testing.assert_allclose(result.states[0], window[:5], atol=1e-12)
+    np.testing.assert_allclose(result.speeds[0], speed[:5], atol=1e-9)
+    assert result.hit_actions[0, 0] == pytest.approx(105.0)
+    assert result.strike_speed[0] == pytest.approx(speed[3])
+
+
+def test_one_step_turns_the_cue_and_moves_the_tip_along_it():
+    window, _, _, cols = straight_stroke()
+    state = window[:1]
+    moved, new_speed = cue_step(
+        state, np.array([[90.0, 0.3]]), np.array([1.2]), cols, sample_rate=100.0, mass=2.0
+    )
+    assert new_speed[0] == pytest.approx(1.2 + 0.3 / 2.0)
+    np.testing.assert_allclose(moved[0, list(cols.direction)], [0.0, 1.2], atol=1e-12)  # 90 deg: +z
+    step = moved[0, list(cols.front)] - state[0, list(cols.front)]
+    np.testing.assert_allclose(step, [0.0, 1.35 / 100.0], atol=1e-12)
+    np.testing.assert_allclose(
+        moved[0, list(cols.back)], moved[0, list(cols.front)] - [0.0, 1.2], atol=1e-12
+    )
+    np.testing.assert_array_equal(moved[0, :8], state[0, :8])  # balls and pocket untouched
+
+
+# ---------------------------------------------------------------------- off-policy evaluation
+def test_wis_by_hand():
+    out = weighted_importance_sampling(np.log([1.0, 3.0]), np.array([0.0, 1.0]))
+    assert out["estimate"] == pytest.approx(0.75)
+    assert out["ess"] == pytest.approx(16.0 / 10.0)
+    assert out["max_weight_share"] == pytest.approx(0.75)
+
+
+def test_wis_of_the_behaviour_policy_is_the_logged_mean():
+    rng = np.random.default_rng(0)
+    contexts = rng.normal(size=(4000, 3))
+    weights = np.array([[0.5, -0.2], [0.1, 0.3], [0.0, 0.2], [0.1, -0.1]])
+    actions = np.c_[contexts, np.ones(4000)] @ weights + rng.normal(0, [0.1, 0.2], size=(4000, 2))
+    behaviour = GaussianBehaviour.fit(contexts, actions)
+    np.testing.assert_allclose(behaviour.weights, weights, atol=0.02)
+    np.testing.assert_allclose(behaviour.sigma, [0.1, 0.2], rtol=0.05)
+    rewards = (rng.random(4000) < 0.3).astype(float)
+    same = GaussianBehaviour(behaviour.weights, behaviour.sigma)
+    log_ratio = same.log_prob(contexts, actions) - behaviour.log_prob(contexts, actions)
+    out = weighted_importance_sampling(log_ratio, rewards)
+    assert out["estimate"] == pytest.approx(rewards.mean())
+    assert out["ess"] == pytest.approx(4000.0)
+    shifted = shot_level_wis(
+        behaviour, contexts, actions, rewards, behaviour.mean(contexts) + 1.0, 0.1
+    )
+    assert shifted["ess"] < 100.0  # a far target leaves few effective shots
+
+
+# ---------------------------------------------------------------------- training loop
+class FakeAlgorithm:
+    def __init__(self):
+        self.calls = 0
+        self.actor_optimizer = torch.optim.SGD([torch.nn.Parameter(torch.zeros(1))], lr=1.0)
+
+    def update(self, batch):
+        self.calls += 1
+        out = {"train/critic_loss": float(self.calls)}
+        if self.calls % 2 == 0:
+            out["train/actor_loss"] = -float(self.calls)
+        return out
+
+
+class FakeSampler:
+    def sample(self, batch_size):
+        return batch_size
+
+
+def test_training_loop_logs_interval_means_evaluates_and_decays():
+    algo = FakeAlgorithm()
+    seen = []
+    losses, evals = train(
+        algo,
+        FakeSampler(),
+        Schedule(
+            n_steps=10, batch_size=4, log_every=5, eval_every=4, lr_decay_every=3, lr_decay=0.5
+        ),
+        lambda step: seen.append(step) or {"score": float(step)},
+        start_step=100,
+    )
+    assert algo.calls == 10
+    assert losses["step"].tolist() == [105.0, 110.0]
+    assert losses["critic_loss"].tolist() == [3.0, 8.0]  # means of 1..5 and 6..10
+    assert losses["actor_loss"].tolist() == [-3.0, -8.0]  # means of (2, 4) and (6, 8, 10)
+    assert seen == [100, 104, 108, 110]
+    assert evals["score"].tolist() == [100.0, 104.0, 108.0, 110.0]
+    assert algo.actor_optimizer.param_groups[0]["lr"] == pytest.approx(0.5**3)  # steps 3, 6, 9
+
+
+# ---------------------------------------------------------------------- config and runs
+def test_bad_configs_are_refused():
+    with pytest.raises(ValueError, match="window must be 5 or 35"):
+        PoolOfflineRLConfig(window=7)
+    with pytest.raises(ValueError, match="algo"):
+        PoolOfflineRLConfig(algo="bcq")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="dims"):
+        PoolOfflineRLConfig(dims=4)
+
+
+def _run(tmp_path, config, seed=0):
+    from neurorl.experiments import get_experiment
+    from neurorl.runner.run import run_experiment
+
+    return run_experiment(
+        get_experiment("pool-offline-rl"), config, tmp_path / "run", seed=seed, progress=False
+    )
+
+
+def test_quick_run_end_to_end(tmp_path):
+    pytest.importorskip("neurorl.offline.td3_bc")
+    from neurorl.experiments import get_experiment
+
+    exp = get_experiment("pool-offline-rl")
+    results = _run(tmp_path, exp.quick(exp.default_config()))
+    summary = json.loads((results.path / "summary.json").read_text())
+    human = results.table("human_shots")
+    assert summary["human_test_success_rate"] == pytest.approx(human["success"].mean())
+    for algo in ("td3bc", "cql"):
+        values = summary["algorithms"][algo]
+        for key in (
+            "test_success_rate",
+            "hard_range_success_rate",
+            "simulator_success_rate",
+            "wis_estimate",
+        ):
+            assert 0.0 <= values[key] <= 1.0, (algo, key)
+        assert values["hard_range_success_rate"] <= values["test_success_rate"]
+        shots = results.table("agent_shots").query("algo == @algo")
+        assert values["simulator_success_rate"] == pytest.approx(shots["simulator_success"].mean())
+    losses = results.table("losses")
+    assert {"actor_loss", "critic_loss"} <= set(losses.columns)
+    assert np.isfinite(losses["critic_loss"]).all()
+    names = {p.name for p in results.figures_dir.iterdir()}
+    expected = {"losses_td3bc.png", "actions_cql.png", "success_test.png", "simulator_success.png"}
+    expected |= {"cueball_angle.png", "ope_vs_simulator.png", "rollout_td3bc.gif", "adaptation.png"}
+    assert expected <= names
+    curves = results.table("adaptation")
+    assert {"human", "agent"} == set(curves["source"])
+    # the humans' recorded actions, executed in the simulator, mostly reproduce their outcomes
+    assert (human["simulator_success"] == human["success"]).mean() > 0.8
+
+
+@pytest.mark.slow
+def test_simulated_study_agent_matches_humans(tmp_path):
+    pytest.importorskip("neurorl.offline.td3_bc")
+    config = dataclasses.replace(PoolOfflineRLConfig(), adaptation_algo="none")
+    results = _run(tmp_path, config)
+    summary = json.loads((results.path / "summary.json").read_text())
+    human = summary["human_test_success_rate"]
+    rates = {a: v["test_success_rate"] for a, v in summary["algorithms"].items()}
+    sims = {a: v["simulator_success_rate"] for a, v in summary["algorithms"].items()}
+    print(f"human {human:.3f}, metric {rates}, simulator {sims}")
+    assert max(rates.values()) >= human - 0.05
+    assert all(0.0 <= s <= 1.0 for s in sims.values())
+    assert isinstance(results.table("summary"), pd.DataFrame)
