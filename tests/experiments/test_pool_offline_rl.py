@@ -121,7 +121,7 @@ def test_rollout_with_the_recorded_actions_reproduces_the_recorded_cue():
     np.testing.assert_allclose(result.states[0], window[:5], atol=1e-12)
     np.testing.assert_allclose(result.speeds[0], speed[:5], atol=1e-9)
     assert result.hit_actions[0, 0] == pytest.approx(105.0)
-    assert result.strike_speed[0] == pytest.approx(speed[3])
+    assert result.strike_speed[0] == pytest.approx(speed[4])
 
 
 def test_one_step_turns_the_cue_and_moves_the_tip_along_it():

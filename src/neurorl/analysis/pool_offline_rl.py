@@ -274,7 +274,10 @@ def animate_rollout(rows: pd.DataFrame, algo: str, crit: pd.Series, out: Path) -
     ax.add_patch(plt.Circle((first.cornerpos_x, first.cornerpos_z), 0.06, color="k", zorder=2))
     (agent_line,) = ax.plot([], [], color="tab:blue", lw=3, label="agent cue")
     (human_line,) = ax.plot([], [], color="tab:green", lw=3, alpha=0.7, label="human cue")
-    text = ax.text(0.02, 0.02, "", transform=ax.transAxes, fontsize=8)
+    # the aim lines continue each cue past its tip, so sub-degree differences become visible
+    (agent_aim,) = ax.plot([], [], color="tab:blue", lw=0.8, ls="--")
+    (human_aim,) = ax.plot([], [], color="tab:green", lw=0.8, ls="--")
+    text = ax.text(0.02, 0.98, "", transform=ax.transAxes, fontsize=6, va="top", color="white")
     xs = np.concatenate(
         [shot.cueposback_x, shot.cueposfront_x, shot.cornerpos_x, shot.targetballpos_x]
     )
@@ -289,17 +292,36 @@ def animate_rollout(rows: pd.DataFrame, algo: str, crit: pd.Series, out: Path) -
         ylabel="z (m)",
     )
     ax.set_facecolor("#2e7d32")
-    ax.legend(loc="upper right", fontsize=7)
+    ax.legend(loc="lower right", fontsize=7)
+    reach = (
+        float(
+            np.hypot(
+                first.targetballpos_x - first.cueballpos_x,
+                first.targetballpos_z - first.cueballpos_z,
+            )
+        )
+        + 0.2
+    )
+
+    def aim(row: Any) -> tuple[list[float], list[float]]:
+        dx, dz = row.cueposfront_x - row.cueposback_x, row.cueposfront_z - row.cueposback_z
+        scale = reach / float(np.hypot(dx, dz))
+        return [row.cueposfront_x, row.cueposfront_x + scale * dx], [
+            row.cueposfront_z,
+            row.cueposfront_z + scale * dz,
+        ]
 
     def draw(step: int) -> tuple[Any, ...]:
         a, h = agent.iloc[step], human.iloc[step]
         agent_line.set_data([a.cueposback_x, a.cueposfront_x], [a.cueposback_z, a.cueposfront_z])
         human_line.set_data([h.cueposback_x, h.cueposfront_x], [h.cueposback_z, h.cueposfront_z])
+        agent_aim.set_data(*aim(a))
+        human_aim.set_data(*aim(h))
         text.set_text(
             f"step {step}/{len(agent) - 1}: agent {a.theta:.3f} deg, human {h.theta:.3f} deg\n"
             f"success range [{crit.range_lo:.3f}, {crit.range_hi:.3f}]"
         )
-        return agent_line, human_line, text
+        return agent_line, human_line, agent_aim, human_aim, text
 
     animation = FuncAnimation(fig, draw, frames=len(agent), blit=False)
     path = out / f"rollout_{algo}.gif"
@@ -330,7 +352,8 @@ def plot_adaptation(curves: pd.DataFrame, fits: pd.DataFrame, out: Path) -> Path
         ax.axhline(0, color="k", lw=0.6)
         xlabel = "trial" if source == "human" else "trial-equivalent of continued training"
         ax.set(xlabel=xlabel, title=f"{source}s" if source == "human" else "offline-RL agent")
-        ax.legend(fontsize=6)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=6)
     axes[0].set_ylabel("cue-ball direction - baseline (deg)")
     fig.tight_layout()
     return _save(fig, out / "adaptation.png")

@@ -29,16 +29,19 @@ These invert the MDP's own definitions: with the human's recorded actions the ro
 the recorded along-axis cue motion exactly. The balls, the pocket and the ball velocities are not
 moved (they do not move before :math:`t_h`); they are copied from the recording. The cue-tip
 speed is not part of the report's state, so :math:`V_0` is recovered from the recording as
-:math:`V_0 = V_1 - F_0/m` (:func:`initial_cue_speed`). The action at the hitting time is
-:math:`a_{t_h} = \pi(s_{t_h})`, :math:`s_{t_h}` being the last rolled-out state.
+:math:`V_0 = V_1 - F_0/m` (:func:`initial_cue_speed`). The sample :math:`t_h` of the MDP is the
+first one *after* the contact (the balls already move, the outcome is decided), so the rollout
+stops at :math:`t_h - 1` and the *hitting action* is :math:`a_{t_h-1} = \pi(s_{t_h-1})`: its
+angle is the cue angle at the contact (the equations above turn the cue to it), for the humans
+and the agents alike.
 
 **Simulator execution** (the report's Unity check, Figs 5.9-5.10, replaced by
-:func:`neurorl.pool.physics.execute_action`): the cue angle at the hit and the rolled-out cue
-speed one sample before the hit (the sample at the hit already straddles the cue-ball contact)
-are struck in the shot simulator, which says whether the target ball is pocketed.
+:func:`neurorl.pool.physics.execute_action`): the hitting action's angle and the rolled-out cue
+speed at :math:`t_h - 1` (the last interval wholly before the contact) are struck in the shot
+simulator, which says whether the target ball is pocketed.
 
 **Shot-level weighted importance sampling** (report Eq. 3.17; spec ``offline_rl.md`` §6, the
-contextual-bandit form): context :math:`x_i = s_0`, logged action :math:`a_i = a_{t_h}` in
+contextual-bandit form): context :math:`x_i = s_0`, logged action :math:`a_i = a_{t_h-1}` (the hitting action) in
 [-1, 1] units, reward :math:`r_i` the recorded outcome,
 
 .. math:: \hat V_{WIS} = \frac{\sum_i w_i r_i}{\sum_i w_i}, \qquad
@@ -205,21 +208,21 @@ class RolloutResult:
     """A batch of rolled-out windows up to the hit."""
 
     states: FloatArray
-    """``(B, n + 1, d_s)`` states ``s_0 .. s_{t_h}`` (cue integrated, the rest recorded)."""
+    """``(B, n + 1, d_s)`` states ``s_0 .. s_n`` (cue integrated, the rest recorded)."""
     actions: FloatArray
-    """``(B, n + 1, 2)`` actions ``a_0 .. a_{t_h}`` in raw units (degrees, force)."""
+    """``(B, n + 1, 2)`` actions ``a_0 .. a_n`` in raw units (degrees, force)."""
     speeds: FloatArray
-    """``(B, n + 1)`` cue-tip speed along the cue, ``V_0 .. V_{t_h}``."""
+    """``(B, n + 1)`` cue-tip speed along the cue, ``V_0 .. V_n``."""
 
     @property
     def hit_actions(self) -> FloatArray:
-        """``(B, 2)`` the action at the hitting time."""
+        """``(B, 2)`` the action at the last state, the hitting action when ``n = t_h - 1``."""
         return self.actions[:, -1]
 
     @property
     def strike_speed(self) -> FloatArray:
-        """``(B,)`` the cue speed one sample before the hit (``V_0`` when the window is 1 long)."""
-        return self.speeds[:, max(self.speeds.shape[1] - 2, 0)]
+        """``(B,)`` the cue speed at the last rolled-out state (the strike speed)."""
+        return self.speeds[:, -1]
 
 
 def cue_step(
@@ -257,7 +260,7 @@ def rollout_policy(
     sample_rate: float,
     mass: float = 1.0,
 ) -> RolloutResult:
-    """Roll ``policy`` out from the recorded first states up to the hit (module docstring).
+    """Roll ``policy`` out from the recorded first states for ``n_steps`` samples (module docstring).
 
     Args:
         policy: raw states ``(B, d_s)`` -> raw actions ``(B, 2)``.
@@ -265,7 +268,7 @@ def rollout_policy(
             of ``s_1 .. s_n`` and all of ``s_0`` are used.
         initial_speed: ``V_0`` per window ``(B,)`` (:func:`initial_cue_speed`).
         cue: where the cue variables are.
-        n_steps: samples from the window start to the hit (``n_before`` of the MDP).
+        n_steps: transitions to roll (``n_before - 1``: up to the last sample before the hit).
         sample_rate: Hz.
         mass: the MDP's cue mass.
     """

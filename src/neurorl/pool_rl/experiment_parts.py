@@ -48,7 +48,7 @@ def build_study(config: Any, run_seed: int) -> StudyData:
 def criterion(config: Any, study: StudyData) -> SuccessCriterion:
     """The success metric fitted on the successful unperturbed *training* shots."""
     train = WindowArrays.of(select(study.dataset, "train", unperturbed=True))
-    n = study.mdp.n_before
+    n = hit_step(study)
     return fit_success_criterion(
         train.actions[:, n, 0],
         train.actions[:, n, 1],
@@ -71,9 +71,19 @@ def recorded_speeds(windows: WindowArrays, cue: CueColumns, sample_rate: float) 
     return out
 
 
-def strike_index(n_before: int) -> int:
-    """The sample whose speed is struck: one before the hit (the hit sample straddles contact)."""
-    return max(n_before - 1, 0)
+def hit_step(study: StudyData) -> int:
+    """Window index of the hitting action: the last sample before the contact, ``t_h - 1``.
+
+    The sample ``t_h`` is the first one after the contact (``neurorl.pool.mdp``): the balls
+    already move there and the outcome is decided, so the action that makes the shot is the one
+    taken at ``t_h - 1``; its angle is the cue angle at the contact (module docstring of
+    :mod:`neurorl.pool_rl.evaluation`), and the cue speed at ``t_h - 1`` is the strike speed.
+    """
+    if study.mdp.n_before < 2:
+        raise ValueError(
+            f"the window needs >= 2 samples before the hit, got n_before={study.mdp.n_before}"
+        )
+    return study.mdp.n_before - 1
 
 
 def simulate(
@@ -96,9 +106,9 @@ def human_tables(config: Any, study: StudyData) -> dict[str, pd.DataFrame]:
     crit = criterion(config, study)
     test = WindowArrays.of(select(study.dataset, "test", unperturbed=True))
     cue = CueColumns.from_names(study.dataset.observation_names)
-    n = study.mdp.n_before
+    n = hit_step(study)
     theta, force = test.actions[:, n, 0], test.actions[:, n, 1]
-    speed = recorded_speeds(test, cue, study.sample_rate)[:, strike_index(n)]
+    speed = recorded_speeds(test, cue, study.sample_rate)[:, n]
     shots = pd.DataFrame(
         {
             "shot": np.arange(len(theta)),
@@ -177,7 +187,7 @@ class Evaluator:
             self.windows.observations,
             self.v0,
             self.cue,
-            mdp.n_before,
+            hit_step(self.study),
             self.study.sample_rate,
             mdp.cue_mass,
         )
@@ -187,7 +197,7 @@ class Evaluator:
     ) -> NDArray[np.bool_]:
         """Execute the hitting actions (of ``subset``) in the simulator."""
         index = np.arange(len(self.windows.success)) if subset is None else subset
-        speed = result.speeds[:, strike_index(self.study.mdp.n_before)]
+        speed = result.strike_speed
         return simulate(
             self.study.layout,
             result.hit_actions[index, 0],
@@ -225,6 +235,7 @@ def new_agent(
         config.learning_rate,
         config.tau,
         config.cql_action_samples,
+        config.td3bc_alpha,
     )
     sampler = TransitionSampler(normalized_transitions(train_ds, norm), seed + 7)
     return TrainedAgent(algorithm, norm), sampler
@@ -259,7 +270,7 @@ def agent_tables(config: Any, study: StudyData, algo: str, seed: int) -> dict[st
     result = evaluator.rollout(agent)
     theta, force = result.hit_actions[:, 0], result.hit_actions[:, 1]
     sim = evaluator.simulator(result)
-    n = study.mdp.n_before
+    n = hit_step(study)
     shots = pd.DataFrame(
         {
             "algo": algo,
@@ -310,7 +321,7 @@ def ope_table(
     FQE evaluates the agent acting at every step of the recorded test windows (gamma = 1, so the
     value is the expected terminal reward, the success probability when failures pay 0).
     """
-    norm, n = agent.normalizer, study.mdp.n_before
+    norm, n = agent.normalizer, hit_step(study)
     train, test = WindowArrays.of(splits[0]), WindowArrays.of(splits[1])
     behaviour = GaussianBehaviour.fit(
         norm.normalize_observation(train.observations[:, 0]).astype(float),
@@ -369,7 +380,7 @@ def rollout_rows(
         ~(shots["metric_success"].to_numpy() & ~shots["human_success"].to_numpy()), kind="stable"
     )[:n_shots]
     rows = []
-    n = study.mdp.n_before
+    n = hit_step(study)
     for shot in order:
         for who, states, actions in (
             ("agent", result.states[shot], result.actions[shot]),

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from neurorl.offline import Normalizer, OfflineDataset
 from neurorl.pool.dataset import Recordings, load_recordings
 from neurorl.pool.mdp import MDPConfig, build_mdp, layout_from_observation
-from neurorl.pool.participants import RecorderConfig, StudyConfig, record_study, simulate_study
+from neurorl.pool.participants import RecorderConfig, StudyConfig, generate_study
 from neurorl.pool.physics import Layout
 
 BASELINE_BLOCKS = (1, 2, 3)
@@ -100,9 +100,7 @@ def load_or_simulate(
         return load_recordings(path)
     study = StudyConfig(n_participants=n_participants, trials_per_block=trials_per_block)
     recorder = RecorderConfig()
-    streams = np.random.SeedSequence(seed).generate_state(2)
-    shots = simulate_study(study, int(streams[0]), t_min=recorder.post_hit_s)
-    frame, _ = record_study(study, shots, recorder, int(streams[1]))
+    frame, _ = generate_study(study, recorder, seed)
     meta = {"source": "neurorl.pool.participants (simulated)", "seed": seed}
     return Recordings(frame, recorder.sample_rate, meta)
 
