@@ -71,9 +71,9 @@ class PoolOfflineRLConfig:
     """Soft target-update rate; 0 keeps each algorithm's default (report, CQL: 0.001)."""
     cql_action_samples: int = 4
     """CQL sampled actions per group (report: 10; fewer keeps CPU runs short)."""
-    td3bc_alpha: float = 0.5
-    """TD3+BC trade-off alpha (paper and report: 2.5, which drives the cue angle to the action
-    bound on this data; see the docs)."""
+    td3bc_alpha: float = 0.2
+    """TD3+BC trade-off alpha (paper: 2.5, which sends the cue angle away from the success range
+    on this data; 0.2 from a sweep over 0, 0.2, 0.5, 2.5, see the docs)."""
     fqe_steps: int = 1500
     """Gradient steps of fitted Q evaluation (0: skip FQE)."""
     failure_reward: float = 0.0

@@ -7,6 +7,7 @@ the saved tables by :mod:`neurorl.analysis.pool_offline_rl`. Table columns are l
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -417,11 +418,19 @@ def perturbed_blocks(data: OfflineDataset) -> tuple[int, ...]:
 def adaptation_tables(
     config: Any, study: StudyData, algo: str, seed: int
 ) -> dict[str, pd.DataFrame]:
-    """Train on the baseline blocks, continue on the rotation blocks; the agent's curve."""
+    """Train on the baseline blocks, continue on the rotation blocks; the agent's curve.
+
+    The agent is probed on the *baseline* test windows with the rotation applied to the shot
+    simulator: their states carry the humans' unadapted aim, so any change of the cue-ball
+    direction is the agent's own adaptation (on the rotation blocks' windows the state's cue
+    direction already holds the humans' adapted aim, which a cloning policy would just copy).
+    """
     rotated = perturbed_blocks(study.dataset)
     base_train = select(study.dataset, "train", blocks=BASELINE_BLOCKS)
     rot_train = select(study.dataset, "train", blocks=rotated)
-    rot_test = WindowArrays.of(select(study.dataset, "test", blocks=rotated))
+    probe = WindowArrays.of(select(study.dataset, "test", blocks=BASELINE_BLOCKS))
+    rotation = max(float(ep.metadata.get("rotation_deg", 0.0)) for ep in rot_train.episodes)
+    rot_test = dataclasses.replace(probe, rotation=np.full(len(probe.rotation), rotation))
     crit = criterion(config, study)
     evaluator = Evaluator(study, rot_test, crit, config.n_eval_shots, seed)
     agent, sampler = new_agent(config, study, algo, base_train, seed)
