@@ -108,8 +108,9 @@ def run_episodes(
         obs, _ = env.reset(seed=int(env_seed))
         observations, actions, rewards = [obs], [], []
         for _ in range(horizon):
-            action = policy.sample(obs[None], 1, rng)[0, 0]
-            obs, reward, terminated, truncated, _ = env.step(action.astype(np.float32))
+            # float32 is what the dataset stores: the logged density is that of the stored value
+            action = policy.sample(obs[None], 1, rng)[0, 0].astype(np.float32)
+            obs, reward, terminated, truncated, _ = env.step(action)
             observations.append(obs)
             actions.append(action)
             rewards.append(reward)

@@ -1,0 +1,154 @@
+import itertools
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from neurorl.offline import ope
+from neurorl.offline.dataset import Episode, OfflineDataset
+from neurorl.offline.pendulum import GaussianPolicy, behavior_policy, make_pendulum_dataset
+
+
+@pytest.fixture(autouse=True)
+def _deterministic():
+    torch.set_num_threads(1)
+    torch.use_deterministic_algorithms(True)
+    yield
+    torch.use_deterministic_algorithms(False)
+
+
+def ratio_dataset():
+    """Two 2-step episodes whose actions hold the per-step log-ratios."""
+
+    def ep(rewards, ratios):
+        return Episode(
+            observations=np.zeros((3, 1)),
+            actions=np.log(np.array(ratios, float))[:, None],
+            rewards=np.array(rewards, float),
+            terminations=np.array([False, True]),
+            truncations=np.array([False, False]),
+        )
+
+    return OfflineDataset([ep([1, 0], [2, 0.5]), ep([0, 4], [0.5, 4])])
+
+
+def test_estimators_against_hand_computed_values():
+    data = ratio_dataset()
+    behavior = [np.zeros(2), np.zeros(2)]
+    res = ope.importance_sampling_estimates(
+        data,
+        lambda obs, act: act[:, 0],
+        behavior,
+        gamma=0.5,
+        rng=np.random.default_rng(0),
+        n_bootstrap=50,
+    )
+    # G = (1, 2); rho_total = (1, 2); rho_{0:t}: (2, 1) and (0.5, 2)
+    assert res["is"].estimate == pytest.approx((1 * 1 + 2 * 2) / 2)
+    assert res["wis"].estimate == pytest.approx(5 / 3)
+    assert res["pdis"].estimate == pytest.approx(((2 * 1) + (2 * 0.5 * 4)) / 2)
+    assert res["wpdis"].estimate == pytest.approx(2 / 2.5 + 4 / 3)
+    assert res["wis"].ess == pytest.approx(9 / 5)
+    assert res["wis"].max_weight_share == pytest.approx(2 / 3)
+    for r in res.values():
+        assert r.ci_low <= r.ci_high
+
+
+@pytest.fixture(scope="module")
+def pendulum():
+    return make_pendulum_dataset("medium", n_episodes=40, horizon=15, seed=1)
+
+
+def test_target_equal_to_behaviour_gives_unit_weights(pendulum):
+    b = behavior_policy("medium")
+    lp = ope.behavior_log_probs(pendulum)
+    logs = ope.step_log_ratios(pendulum, b.log_prob, lp)
+    assert max(np.abs(x).max() for x in logs) < 1e-9
+    res = ope.importance_sampling_estimates(
+        pendulum, b.log_prob, lp, 0.9, np.random.default_rng(0), 200
+    )
+    mean_return = np.mean([ep.discounted_return(0.9) for ep in pendulum.episodes])
+    for name in ("is", "pdis", "wis", "wpdis"):
+        assert res[name].estimate == pytest.approx(mean_return, rel=1e-6)
+        assert res[name].contains(mean_return)
+    assert res["wis"].ess == pytest.approx(pendulum.n_episodes)
+
+
+def test_ess_falls_as_the_target_moves_away(pendulum):
+    lp = ope.behavior_log_probs(pendulum)
+    ess = []
+    for shift in (0.0, 0.2, 0.5, 1.0):
+        target = GaussianPolicy(sigma=1.0, shift=shift)
+        res = ope.importance_sampling_estimates(
+            pendulum, target.log_prob, lp, 0.9, np.random.default_rng(0), 10
+        )
+        ess.append(res["wis"].ess)
+    assert all(a > b for a, b in itertools.pairwise(ess))
+
+
+def test_estimated_behaviour_density_recovers_a_linear_gaussian():
+    rng = np.random.default_rng(0)
+    episodes, exact = [], []
+    for _ in range(100):
+        obs = rng.normal(size=(11, 2))
+        mean = 0.8 * obs[:-1, :1] - 0.5 * obs[:-1, 1:]
+        act = mean + 0.3 * rng.normal(size=(10, 1))
+        exact.append(
+            (-0.5 * ((act - mean) / 0.3) ** 2 - math.log(0.3) - 0.5 * math.log(2 * math.pi))[:, 0]
+        )
+        episodes.append(
+            Episode(obs, act, np.zeros(10), np.zeros(10, bool), np.r_[np.zeros(9, bool), True])
+        )
+    data = OfflineDataset(episodes)
+    est = ope.behavior_log_probs(data, seed=0, n_folds=2, fit_steps=800, fit_lr=3e-3)
+    gap = np.mean(np.concatenate(exact)) - np.mean(np.concatenate(est))
+    # cross-fitted held-out log-likelihood within 0.1 nats per step of the true density
+    assert abs(gap) < 0.1
+
+
+def test_fqe_one_step_bandit():
+    rng = np.random.default_rng(0)
+    episodes = []
+    for _ in range(400):
+        a = rng.uniform(-1, 1, size=(1, 1))
+        episodes.append(
+            Episode(rng.normal(size=(2, 1)), a, a[:, 0], np.array([True]), np.array([False]))
+        )
+    data = OfflineDataset(episodes)
+
+    def sample(obs, n, gen):
+        return 0.5 + 0.1 * gen.normal(size=(len(obs), n, 1))
+
+    cfg = ope.FQEConfig(hidden=(32,), lr=3e-3, batch_size=128, steps=400, target_update_every=50)
+    res = ope.fitted_q_evaluation(data, sample, gamma=0.9, config=cfg, seed=0, n_bootstrap=100)
+    # Q(s, a) = r = a, so V = E[a] = 0.5
+    assert res.estimate == pytest.approx(0.5, abs=0.05)
+
+
+@pytest.mark.slow
+def test_ope_ground_truth_on_pendulum():
+    """WIS and FQE of a second Gaussian policy vs its Monte Carlo value (spec §7)."""
+    gamma, horizon = 0.9, 20
+    data = make_pendulum_dataset("medium", n_episodes=300, horizon=horizon, seed=0)
+    target = GaussianPolicy(sigma=0.8, shift=0.3)
+    from neurorl.offline.pendulum import monte_carlo_value
+
+    truth, se = monte_carlo_value(target, 2000, horizon, gamma, seed=123)
+    lp = ope.behavior_log_probs(data)
+    res = ope.importance_sampling_estimates(
+        data, target.log_prob, lp, gamma, np.random.default_rng(0)
+    )
+    assert res["wis"].contains(truth), (res["wis"], truth, se)
+    cfg = ope.FQEConfig(hidden=(64, 64), lr=1e-3, batch_size=256, steps=4000)
+    fqe = ope.fitted_q_evaluation(data, target.sample, gamma, cfg, seed=0)
+    assert fqe.contains(truth), (fqe, truth, se)
+    # estimated (cross-fitted, homoscedastic) behaviour density: the stated tolerance is that
+    # the WIS interval still contains the truth and the estimate is within 25% of it
+    # (measured: -38.3 [-48.7, -23.9] against -46.2; IS and PDIS are unusable here)
+    est = ope.behavior_log_probs(data.without_behavior_log_prob(), seed=0)
+    res_est = ope.importance_sampling_estimates(
+        data, target.log_prob, est, gamma, np.random.default_rng(0)
+    )
+    assert res_est["wis"].contains(truth), (res_est["wis"], truth)
+    assert abs(res_est["wis"].estimate - truth) < 0.25 * abs(truth), (res_est["wis"], truth)
