@@ -1,0 +1,49 @@
+"""Learning on the "medium" Pendulum dataset (slow): both algorithms beat the behaviour policy."""
+
+import csv
+
+import pytest
+import torch
+
+from neurorl.offline.cql import CQLConfig
+from neurorl.offline.pendulum import make_pendulum_dataset
+from neurorl.offline.td3_bc import TD3BCConfig
+from neurorl.offline.training import Trainer, TrainConfig
+
+CONFIGS = {
+    # TD3+BC at its paper settings, 2x64 networks (CPU-sized)
+    "td3bc": TD3BCConfig(hidden=(64, 64)),
+    # CQL: the conservative weight must be small against Pendulum's reward scale
+    # (w = 1 and w = 5 flatten Q in the action and the policy fails, measured: -1130 and -494)
+    "cql": CQLConfig(
+        hidden=(64, 64),
+        gamma=0.95,
+        initial_temperature=0.1,
+        actor_lr=3e-4,
+        n_action_samples=5,
+        cql_weight=0.2,
+    ),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", ["td3bc", "cql"])
+def test_beats_behaviour_policy_on_medium_pendulum(algo, tmp_path):
+    torch.set_num_threads(1)
+    torch.use_deterministic_algorithms(True)
+    data = make_pendulum_dataset("medium", n_episodes=100, horizon=200, seed=0)
+    behaviour_return = data.describe()["mean_return"]
+    steps = 10_000
+    config = TrainConfig(
+        steps=steps,
+        eval_every=steps,
+        checkpoint_every=steps,
+        log_every=1000,
+        n_eval_episodes=20,
+        progress=False,
+    )
+    Trainer(algo, data, tmp_path, CONFIGS[algo], config, seed=0).train()
+    row = list(csv.DictReader((tmp_path / "eval.csv").open()))[-1]
+    learned = float(row["eval/return"])
+    print(f"{algo}: learned {learned:.1f} vs behaviour {behaviour_return:.1f}")
+    assert learned > behaviour_return
