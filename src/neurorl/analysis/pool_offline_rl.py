@@ -18,7 +18,6 @@ Figures (names under ``figures/``; report numbers in brackets):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -26,13 +25,8 @@ import numpy as np
 import pandas as pd
 
 from neurorl.experiments.registry import Claim
+from neurorl.pool.analysis import ADAPTATION_MODELS
 from neurorl.runner.results import ResultsDir, write_json
-
-ADAPTATION_MODELS: dict[str, Callable[..., Any]] = {
-    "linear": lambda x, a, b: a + b * x,
-    "exponential": lambda x, c, amplitude, rate: c + amplitude * np.exp(-rate * x),
-}
-"""The two models of ``neurorl.pool.analysis.fit_adaptation``, in its parametrisation."""
 
 SUMMARY_METRICS = (
     "test_success_rate",

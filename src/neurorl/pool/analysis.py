@@ -139,12 +139,21 @@ def adaptation_curves(
     return out
 
 
-def _linear(x: np.ndarray, a: float, b: float) -> np.ndarray:
+def linear_adaptation(x: np.ndarray, a: float, b: float) -> np.ndarray:
+    """Linear adaptation curve ``y = a + b x`` (x: trials since the rotation's onset)."""
     return a + b * x
 
 
-def _exponential(x: np.ndarray, c: float, amplitude: float, rate: float) -> np.ndarray:
+def exponential_adaptation(x: np.ndarray, c: float, amplitude: float, rate: float) -> np.ndarray:
+    """Exponential adaptation curve ``y = c + amplitude * exp(-rate x)``."""
     return c + amplitude * np.exp(-rate * x)
+
+
+ADAPTATION_MODELS: dict[str, Callable[..., np.ndarray]] = {
+    "linear": linear_adaptation,
+    "exponential": exponential_adaptation,
+}
+"""The models that :func:`fit_adaptation` compares, by the name it reports in ``model``."""
 
 
 def fit_adaptation(curves: pd.DataFrame, blocks: tuple[int, int] = (4, 9)) -> pd.DataFrame:
@@ -155,8 +164,8 @@ def fit_adaptation(curves: pd.DataFrame, blocks: tuple[int, int] = (4, 9)) -> pd
         x = (part["trial"] - part["trial"].min()).to_numpy(float)
         y = part["mean"].to_numpy(float)
         fits: dict[str, tuple[Callable[..., np.ndarray], tuple[float, ...]]] = {
-            "linear": (_linear, (y[0], 0.0)),
-            "exponential": (_exponential, (y[-1], y[0] - y[-1], 0.05)),
+            "linear": (linear_adaptation, (y[0], 0.0)),
+            "exponential": (exponential_adaptation, (y[-1], y[0] - y[-1], 0.05)),
         }
         for model, (func, start) in fits.items():
             try:
@@ -230,7 +239,7 @@ def plot_adaptation(
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4))
-    models: dict[str, Callable[..., np.ndarray]] = {"linear": _linear, "exponential": _exponential}
+    models = ADAPTATION_MODELS
     for group, curve in curves.groupby("group", observed=True):
         line = ax.plot(curve["trial"], curve["mean"], ".", ms=3, label=f"{group}-based")[0]
         part = curve[(curve["block"] >= blocks[0]) & (curve["block"] <= blocks[1])]
