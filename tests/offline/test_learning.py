@@ -8,7 +8,7 @@ import torch
 from neurorl.offline.cql import CQLConfig
 from neurorl.offline.pendulum import make_pendulum_dataset
 from neurorl.offline.td3_bc import TD3BCConfig
-from neurorl.offline.training import Trainer, TrainConfig
+from neurorl.offline.training import TrainConfig, Trainer
 
 CONFIGS = {
     # TD3+BC at its paper settings, 2x64 networks (CPU-sized)

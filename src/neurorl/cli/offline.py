@@ -58,6 +58,7 @@ def train(
     resume: Annotated[bool, typer.Option(help="resume from OUT/checkpoint.pt")] = False,
     tensorboard: Annotated[bool, typer.Option(help="also write TensorBoard scalars")] = False,
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+    bf16: Annotated[bool, typer.Option(help="bfloat16 autocast for the updates")] = False,
 ) -> None:
     """Train TD3+BC or CQL-SAC on an offline dataset."""
     import torch
@@ -82,6 +83,7 @@ def train(
             state_normalization=state_norm,  # type: ignore[arg-type]
             tensorboard=tensorboard,
             progress=progress,
+            bf16=bf16,
         )
         out_dir = out or Path("results") / f"offline-{algo}-{dataset.stem}-seed{seed}"
         trainer = Trainer(algo, data, out_dir, algo_config, train_config, seed)  # type: ignore[arg-type]

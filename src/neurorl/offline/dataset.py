@@ -304,6 +304,18 @@ class OfflineDataset:
         """The same episodes with ``behavior_log_prob`` removed (to test density estimation)."""
         return self._like(dataclasses.replace(ep, behavior_log_prob=None) for ep in self.episodes)
 
+    def split_indices(
+        self, test_fraction: float, rng: np.random.Generator
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """Sorted episode indices of (train, test) for :meth:`split`."""
+        if not 0.0 < test_fraction < 1.0:
+            raise ValueError(f"test_fraction must be in (0, 1), got {test_fraction}")
+        if self.n_episodes < 2:
+            raise ValueError("cannot split a dataset of fewer than 2 episodes")
+        order = rng.permutation(self.n_episodes)
+        n_test = min(max(1, round(test_fraction * self.n_episodes)), self.n_episodes - 1)
+        return np.sort(order[n_test:]), np.sort(order[:n_test])
+
     def split(
         self, test_fraction: float, rng: np.random.Generator
     ) -> tuple[OfflineDataset, OfflineDataset]:
@@ -312,13 +324,8 @@ class OfflineDataset:
         Whole episodes go to one side, so no trajectory leaks across the split. At least one
         episode goes to each side.
         """
-        if not 0.0 < test_fraction < 1.0:
-            raise ValueError(f"test_fraction must be in (0, 1), got {test_fraction}")
-        if self.n_episodes < 2:
-            raise ValueError("cannot split a dataset of fewer than 2 episodes")
-        order = rng.permutation(self.n_episodes)
-        n_test = min(max(1, round(test_fraction * self.n_episodes)), self.n_episodes - 1)
-        return self.subset(np.sort(order[n_test:])), self.subset(np.sort(order[:n_test]))
+        train, test = self.split_indices(test_fraction, rng)
+        return self.subset(train), self.subset(test)
 
     def transitions(self) -> Transitions:
         """All transitions as flat arrays (see :class:`Transitions`)."""

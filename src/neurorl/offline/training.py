@@ -67,6 +67,9 @@ class TrainConfig:
     """Show a progress bar."""
     tensorboard: bool = False
     """Also write TensorBoard scalars (needs the tensorboard package)."""
+    bf16: bool = False
+    """Run the updates under bfloat16 autocast (matmuls in bf16, AMX on recent Xeons; the
+    parameters, optimiser state and losses stay float32)."""
 
     def __post_init__(self) -> None:
         if self.steps < 1 or self.log_every < 1 or self.checkpoint_every < 1:
@@ -117,9 +120,11 @@ class Trainer:
         self.out = Path(out_dir)
         self.train_config = train_config or TrainConfig()
         split_seed, agent_seed, sampler_seed, self.eval_seed = _seeds(seed)
-        self.train_set, self.test_set = dataset.split(
+        train_idx, test_idx = dataset.split_indices(
             self.train_config.test_fraction, np.random.default_rng(split_seed)
         )
+        self.test_indices = [int(i) for i in test_idx]
+        self.train_set, self.test_set = dataset.subset(train_idx), dataset.subset(test_idx)
         self.normalizer = Normalizer.fit(self.train_set, self.train_config.state_normalization)
         self.agent = build_agent(
             algo, dataset.observation_dim, dataset.action_dim, algo_config, agent_seed
@@ -176,14 +181,13 @@ class Trainer:
 
     def _write_config(self) -> None:
         self.out.mkdir(parents=True, exist_ok=True)
-        test_ids = [ep.metadata.get("episode") for ep in self.test_set.episodes]
         payload = {
             "algo": self.algo,
             "seed": self.seed,
             "algo_config": dataclasses.asdict(self.agent.config),
             "train_config": dataclasses.asdict(self.train_config),
             "dataset": self.dataset.describe(),
-            "test_episode_ids": test_ids,
+            "test_episodes": self.test_indices,
             "normalizer": self.normalizer.to_dict(),
         }
         (self.out / "config.json").write_text(json.dumps(payload, indent=2, default=str) + "\n")
@@ -201,7 +205,8 @@ class Trainer:
         counts: dict[str, int] = {}
         with _progress(cfg.progress, cfg.steps, self.step) as advance:
             while self.step < cfg.steps:
-                metrics = self.agent.update(self.sampler.sample(batch_size))
+                with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
+                    metrics = self.agent.update(self.sampler.sample(batch_size))
                 self.step += 1
                 for key, value in metrics.items():
                     sums[key] = sums.get(key, 0.0) + value
