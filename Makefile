@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.neurorl-installed
 export PYTHONHASHSEED := 0
 
-.PHONY: setup demo test test-slow lint typecheck clean bench-pool pooltool-venv
+.PHONY: setup demo test test-slow lint typecheck clean bench-pool pooltool-venv bench-offline bench-massi2022
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -43,6 +43,15 @@ pooltool-venv:
 	  "attrs>=21.3" "cattrs>=22.1" "msgpack>=1" "msgpack-numpy>=0.4.8" "pyyaml>=5.2" "click>=8" \
 	  "pillow>=6.2" "h5py>=3.10" "h11>=0.16" "rich>=14,<15" "numpy-quaternion>=2024.0.12"
 	$(PT_VENV)/bin/pip install --quiet --no-deps pooltool-billiards==0.6.0
+
+bench-offline: setup
+	$(BIN)/python benchmarks/offline_updates.py --rounds 5 --bf16
+
+bench-massi2022: setup
+	$(BIN)/python benchmarks/massi2022_tmaze.py
+	$(BIN)/python benchmarks/massi2022_circular.py
+	$(BIN)/python benchmarks/massi2022_hybrid.py
+	$(BIN)/python benchmarks/scale.py --target massi2022 --workers 2
 
 bench-pool: setup
 	PYTHONPATH=src $(BIN)/python benchmarks/pool.py
