@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import json
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +37,7 @@ from neurorl.offline.dataset import Normalizer, OfflineDataset, normalized_trans
 from neurorl.offline.policy import SavedPolicy, export_policy
 from neurorl.offline.sampler import TransitionSampler
 from neurorl.offline.td3_bc import TD3BC, TD3BCConfig
+from neurorl.runner.results import ResultsDir, now_iso, write_json
 
 Algo = Literal["td3bc", "cql"]
 Agent = TD3BC | CQL
@@ -190,7 +190,9 @@ class Trainer:
             "test_episodes": self.test_indices,
             "normalizer": self.normalizer.to_dict(),
         }
-        (self.out / "config.json").write_text(json.dumps(payload, indent=2, default=str) + "\n")
+        write_json(self.out / "config.json", payload)  # atomic
+        # versions, git revision, command line and seed beside the results, as for every run
+        ResultsDir(self.out).write_manifest(seed=self.seed, algo=self.algo, started=now_iso())
 
     # ------------------------------------------------------------------ loop
     def train(self, resume: bool = False, callback: Callable[[int], None] | None = None) -> Path:
