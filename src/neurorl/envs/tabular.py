@@ -235,6 +235,11 @@ class TabularMDP(gym.Env[np.int64, np.int64]):
     ) -> tuple[np.int64, dict[str, Any]]:
         """Start an episode; ``options={"state": s}`` starts it in ``s``."""
         super().reset(seed=seed)
+        if seed is not None:
+            # Seed the action space too, so that code sampling it (Gymnasium's env checker, random
+            # baselines) is reproducible; sample with ``mask=info["action_mask"]`` where some
+            # actions are not allowed.
+            self.action_space.seed(seed)
         self._counters.episode += 1
         self._update_phase()
         if options and "state" in options:
