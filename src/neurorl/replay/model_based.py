@@ -23,12 +23,13 @@ import numpy as np
 
 from neurorl.models.world import WorldModel
 from neurorl.replay.base import (
-    PhaseTimer,
     ReplayCost,
     StopCriterion,
     Transition,
     ValueTable,
-    check_budget,
+    queue_loop,
+    run_phase,
+    sweep_loop,
 )
 from neurorl.replay.model_free import check_rates
 from neurorl.replay.priority import FullPolicy, PriorityBuffer, TieOrder
@@ -148,43 +149,39 @@ class PrioritizedSweeping:
         budget: int | None = None,
     ) -> ReplayCost:
         """Pop and back up until the queue is empty, ``stop`` says so, or ``budget`` is spent."""
-        limit = check_budget(budget)
-        with PhaseTimer() as timer:
-            if self.replay_slice == "tail":
-                self.queue.keep_lowest(self.cycle_length)
-            if stop.begin(values):
-                n, passes, reason = 0, 0, "criterion" if len(self.queue) else "exhausted"
-            else:
-                n, passes, reason = self._loop(values, rng, stop, limit)
-        return ReplayCost(n, passes, timer.seconds, reason)
+        if self.replay_slice == "tail":
+            self.queue.keep_lowest(self.cycle_length)
+        return run_phase(
+            values,
+            stop,
+            budget,
+            lambda limit: queue_loop(
+                self.queue,
+                lambda s, a, popped: self._backup(values, rng, s, a, popped),
+                self.cycle_length,
+                stop,
+                limit,
+            ),
+            has_items=len(self.queue) > 0,
+            begin_if_empty=True,
+        )
 
-    def _loop(
-        self, values: ValueTable, rng: np.random.Generator, stop: StopCriterion, limit: int
-    ) -> tuple[int, int, str]:
-        n = passes = in_cycle = 0
-        model, gamma, epsilon = self.model, self.gamma, self.epsilon
-        while True:
-            if n >= limit:
-                return n, passes, "budget"
-            item = self.queue.pop()
-            if item is None:
-                return n, passes + (in_cycle > 0), "exhausted"
-            (s, a), popped_priority = item
-            new = model.backup(values.v, s, a, gamma)
-            old = values.set(s, a, new)
-            n += 1
-            change = abs(new - old)
-            if self.reinsert:
-                self.queue.insert((s, a), change)
-            if not self.gate_predecessors or change > epsilon:
-                self.insert_predecessors(s, popped_priority, values, rng)
-            if stop.after_backup(s, a, old, new):
-                return n, passes, "criterion"
-            in_cycle += 1
-            if in_cycle == self.cycle_length:
-                passes, in_cycle = passes + 1, 0
-                if stop.after_pass():
-                    return n, passes, "criterion"
+    def _backup(
+        self,
+        values: ValueTable,
+        rng: np.random.Generator,
+        s: int,
+        a: int,
+        popped_priority: float,
+    ) -> tuple[float, float]:
+        new = self.model.backup(values.v, s, a, self.gamma)
+        old = values.set(s, a, new)
+        change = abs(new - old)
+        if self.reinsert:
+            self.queue.insert((s, a), change)
+        if not self.gate_predecessors or change > self.epsilon:
+            self.insert_predecessors(s, popped_priority, values, rng)
+        return old, new
 
 
 class ValueIterationSweep:
@@ -212,40 +209,24 @@ class ValueIterationSweep:
         budget: int | None = None,
     ) -> ReplayCost:
         """Sweep the known pairs until ``stop`` or ``budget``."""
-        limit = check_budget(budget)
-        with PhaseTimer() as timer:
-            known = self.model.known_pairs()
-            if not known:
-                n, passes, reason = 0, 0, "exhausted"
-            elif stop.begin(values):
-                n, passes, reason = 0, 0, "criterion"
-            else:
-                n, passes, reason = self._loop(known, values, rng, stop, limit)
-        return ReplayCost(n, passes, timer.seconds, reason)
-
-    def _loop(
-        self,
-        known: list[tuple[int, int]],
-        values: ValueTable,
-        rng: np.random.Generator,
-        stop: StopCriterion,
-        limit: int,
-    ) -> tuple[int, int, str]:
-        n = passes = 0
+        known = self.model.known_pairs()
         model, gamma = self.model, self.gamma
-        while True:
-            order = [known[i] for i in rng.permutation(len(known))] if self.shuffle else known
-            for s, a in order:
-                if n >= limit:
-                    return n, passes, "budget"
-                new = model.backup(values.v, s, a, gamma)
-                old = values.set(s, a, new)
-                n += 1
-                if stop.after_backup(s, a, old, new):
-                    return n, passes, "criterion"
-            passes += 1
-            if stop.after_pass():
-                return n, passes, "criterion"
+
+        def next_pass() -> list[tuple[int, int]]:
+            return [known[i] for i in rng.permutation(len(known))] if self.shuffle else known
+
+        def backup(pair: tuple[int, int]) -> tuple[int, int, float, float]:
+            s, a = pair
+            new = model.backup(values.v, s, a, gamma)
+            return s, a, values.set(s, a, new), new
+
+        return run_phase(
+            values,
+            stop,
+            budget,
+            lambda limit: sweep_loop(next_pass, backup, stop, limit),
+            has_items=bool(known),
+        )
 
 
 class DynaPlanning:
@@ -307,32 +288,22 @@ class DynaPlanning:
         budget: int | None = None,
     ) -> ReplayCost:
         """Run planning steps until ``stop`` or ``budget``."""
-        limit = check_budget(budget)
-        with PhaseTimer() as timer:
-            n = passes = 0
-            reason = "exhausted"
-            if self.pairs and stop.begin(values):
-                reason = "criterion"
-            elif self.pairs:
-                n, passes, reason = self._loop(values, rng, stop, limit)
-        return ReplayCost(n, passes, timer.seconds, reason)
-
-    def _loop(
-        self, values: ValueTable, rng: np.random.Generator, stop: StopCriterion, limit: int
-    ) -> tuple[int, int, str]:
-        n = passes = 0
         rows, alpha, pairs = values.rows, self.alpha, self.pairs
-        while True:
-            for index in rng.integers(0, len(pairs), size=len(pairs)).tolist():
-                if n >= limit:
-                    return n, passes, "budget"
-                s, a = pairs[index]
-                old = rows[s][a]
-                new = old + alpha * (self._target(values, s, a, rng) - old)
-                values.set(s, a, new)
-                n += 1
-                if stop.after_backup(s, a, old, new):
-                    return n, passes, "criterion"
-            passes += 1
-            if stop.after_pass():
-                return n, passes, "criterion"
+
+        def next_pass() -> list[int]:
+            return rng.integers(0, len(pairs), size=len(pairs)).tolist()  # type: ignore[no-any-return]
+
+        def backup(index: int) -> tuple[int, int, float, float]:
+            s, a = pairs[index]
+            old = rows[s][a]
+            new = old + alpha * (self._target(values, s, a, rng) - old)
+            values.set(s, a, new)
+            return s, a, old, new
+
+        return run_phase(
+            values,
+            stop,
+            budget,
+            lambda limit: sweep_loop(next_pass, backup, stop, limit),
+            has_items=bool(pairs),
+        )

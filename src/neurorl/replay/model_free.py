@@ -27,13 +27,14 @@ from typing import Literal
 import numpy as np
 
 from neurorl.replay.base import (
-    PhaseTimer,
+    PhaseResult,
     ReplayCost,
     StopCriterion,
     Transition,
     ValueTable,
-    check_budget,
     check_transition,
+    queue_loop,
+    run_phase,
 )
 from neurorl.replay.memory import EpisodicMemory
 from neurorl.replay.priority import FullPolicy, PriorityBuffer, TieOrder
@@ -76,32 +77,22 @@ def q_learning_pass(
     return n, None
 
 
-def _run_passes(
+def _pass_loop(
     strategy: _OrderedReplay,
     values: ValueTable,
     rng: np.random.Generator,
     stop: StopCriterion,
-    budget: int | None,
-) -> ReplayCost:
-    limit = check_budget(budget)
-    with PhaseTimer() as timer:
-        n, passes, reason = 0, 0, "exhausted"
-        if len(strategy.memory) and not stop.begin(values):
-            while True:
-                order = strategy.pass_order(rng, passes)
-                n, stopped = q_learning_pass(
-                    order, values, strategy.alpha, strategy.gamma, stop, n, limit
-                )
-                if stopped is not None:
-                    reason = stopped
-                    break
-                passes += 1
-                if stop.after_pass():
-                    reason = "criterion"
-                    break
-        elif len(strategy.memory):
-            reason = "criterion"
-    return ReplayCost(n, passes, timer.seconds, reason)
+    limit: int,
+) -> PhaseResult:
+    n = passes = 0
+    while True:
+        order = strategy.pass_order(rng, passes)
+        n, stopped = q_learning_pass(order, values, strategy.alpha, strategy.gamma, stop, n, limit)
+        if stopped is not None:
+            return n, passes, stopped
+        passes += 1
+        if stop.after_pass():
+            return n, passes, "criterion"
 
 
 class _OrderedReplay:
@@ -129,7 +120,13 @@ class _OrderedReplay:
         budget: int | None = None,
     ) -> ReplayCost:
         """Repeat passes until ``stop`` or ``budget`` (backups) ends the phase."""
-        return _run_passes(self, values, rng, stop, budget)
+        return run_phase(
+            values,
+            stop,
+            budget,
+            lambda limit: _pass_loop(self, values, rng, stop, limit),
+            has_items=len(self.memory) > 0,
+        )
 
 
 class BackwardReplay(_OrderedReplay):
@@ -292,38 +289,29 @@ class PrioritizedReplay:
         budget: int | None = None,
     ) -> ReplayCost:
         """Pop, update, re-queue, until the queue is empty, ``stop`` or ``budget``."""
-        limit = check_budget(budget)
-        with PhaseTimer() as timer:
-            n, passes, reason = 0, 0, "exhausted"
-            if stop.begin(values):
-                reason = "criterion" if len(self.queue) else reason
-            else:
-                n, passes, reason = self._loop(values, stop, limit)
-        return ReplayCost(n, passes, timer.seconds, reason)
+        return run_phase(
+            values,
+            stop,
+            budget,
+            lambda limit: queue_loop(
+                self.queue,
+                lambda s, a, _: self._backup(values, s, a),
+                self.cycle_length,
+                stop,
+                limit,
+            ),
+            has_items=len(self.queue) > 0,
+            begin_if_empty=True,
+        )
 
-    def _loop(self, values: ValueTable, stop: StopCriterion, limit: int) -> tuple[int, int, str]:
-        n = passes = in_cycle = 0
-        while True:
-            if n >= limit:
-                return n, passes, "budget"
-            item = self.queue.pop()
-            if item is None:
-                return n, passes + (in_cycle > 0), "exhausted"
-            (s, a), _ = item
-            r, s2, done = self._outcome[(s, a)]
-            old = values.rows[s][a]
-            target = r if done else r + self.gamma * values.v[s2]
-            new = old + self.alpha * (target - old)
-            values.set(s, a, new)
-            n += 1
-            self.queue.insert((s, a), self._rpe(values, s, a))
-            if self.predecessors:
-                for pair in list(self._leading_to.get(s, ())):
-                    self.queue.insert(pair, self._rpe(values, *pair))
-            if stop.after_backup(s, a, old, new):
-                return n, passes, "criterion"
-            in_cycle += 1
-            if in_cycle == self.cycle_length:
-                passes, in_cycle = passes + 1, 0
-                if stop.after_pass():
-                    return n, passes, "criterion"
+    def _backup(self, values: ValueTable, s: int, a: int) -> tuple[float, float]:
+        r, s2, done = self._outcome[(s, a)]
+        old = values.rows[s][a]
+        target = r if done else r + self.gamma * values.v[s2]
+        new = old + self.alpha * (target - old)
+        values.set(s, a, new)
+        self.queue.insert((s, a), self._rpe(values, s, a))
+        if self.predecessors:
+            for pair in list(self._leading_to.get(s, ())):
+                self.queue.insert(pair, self._rpe(values, *pair))
+        return old, new
