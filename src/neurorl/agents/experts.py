@@ -380,15 +380,40 @@ class MBExpertConfig:
 
 
 class _StandaloneAgent:
-    """The :class:`~neurorl.agents.Agent` lifecycle for an expert acting alone."""
+    """What both experts share: Q, the softmax decision, and the Agent lifecycle.
 
+    The :class:`~neurorl.agents.Agent` methods serve an expert acting alone; the meta-controller
+    calls :meth:`plan`, :meth:`action_probabilities`, ``learn`` and :meth:`reward_received`.
+    """
+
+    config: MFExpertConfig | MBExpertConfig
     rng: np.random.Generator
+    q_values: FloatArray
     _previous: tuple[int, int] | None = None
     _backups: int = 0
 
+    def _init_values(
+        self,
+        n_states: int,
+        n_actions: int,
+        config: MFExpertConfig | MBExpertConfig,
+        rng: np.random.Generator,
+    ) -> None:
+        self.config = config
+        self.rng = rng
+        self.q_values = np.full((n_states, n_actions), config.q_init, dtype=np.float64)
+
+    def reward_received(self, state: int) -> None:
+        """Reset ``Q(goal, ·) = 0`` (reference behaviour, X35)."""
+        self.q_values[state] = 0.0
+
+    def action_probabilities(self, state: int) -> FloatArray:
+        """Softmax of ``beta * Q(s, ·)`` (Eq. 2)."""
+        return softmax_probabilities(self.q_values[state], self.config.beta)
+
     def _act(self, state: int) -> int:
         self._backups += self.plan(state)  # type: ignore[attr-defined]
-        probs = self.action_probabilities(state)  # type: ignore[attr-defined]
+        probs = self.action_probabilities(state)
         action = int(sample_categorical(probs, self.rng))
         self._previous = (state, action)
         return action
@@ -405,7 +430,7 @@ class _StandaloneAgent:
     def end_episode(self, reward: float, observation: int, terminated: bool) -> None:
         """Learn from the last transition; a terminal or rewarded state gets ``Q = 0`` first."""
         if terminated or reward > 0:
-            self.reward_received(int(observation))  # type: ignore[attr-defined]
+            self.reward_received(int(observation))
         if self._previous is not None:
             s, a = self._previous
             self.learn(s, a, reward, int(observation))  # type: ignore[attr-defined]
@@ -420,6 +445,7 @@ class MFExpert(_StandaloneAgent):
     """Q-learning with shuffled memory replay (Massi et al. 2022 §4.1.2)."""
 
     name = "mf"
+    config: MFExpertConfig
 
     def __init__(
         self,
@@ -429,9 +455,7 @@ class MFExpert(_StandaloneAgent):
         rng: np.random.Generator,
         fast: bool = True,
     ) -> None:
-        self.config = config
-        self.rng = rng
-        self.q_values = np.full((n_states, n_actions), config.q_init, dtype=np.float64)
+        self._init_values(n_states, n_actions, config, rng)
         self._buffer = np.zeros((config.buffer_size, 4), dtype=np.float64)
         self._n_stored = 0
         self._next_row = 0
@@ -453,10 +477,6 @@ class MFExpert(_StandaloneAgent):
         self._buffer[self._next_row] = (state, action, reward, next_state)
         self._next_row = (self._next_row + 1) % self.config.buffer_size
         self._n_stored = min(self._n_stored + 1, self.config.buffer_size)
-
-    def reward_received(self, state: int) -> None:
-        """Reset ``Q(goal, ·) = 0`` (reference behaviour, X35)."""
-        self.q_values[state] = 0.0
 
     def plan(self, state: int) -> int:
         """Replay (MemR) if enabled; return the number of replayed updates."""
@@ -480,15 +500,12 @@ class MFExpert(_StandaloneAgent):
             )
         )
 
-    def action_probabilities(self, state: int) -> FloatArray:
-        """Softmax of ``beta * Q(s, ·)`` (Eq. 2)."""
-        return softmax_probabilities(self.q_values[state], self.config.beta)
-
 
 class MBExpert(_StandaloneAgent):
     """Value iteration on a windowed transition model (Massi et al. 2022 §4.1.1)."""
 
     name = "mb"
+    config: MBExpertConfig
 
     def __init__(
         self,
@@ -498,9 +515,7 @@ class MBExpert(_StandaloneAgent):
         rng: np.random.Generator,
         fast: bool = True,
     ) -> None:
-        self.config = config
-        self.rng = rng
-        self.q_values = np.full((n_states, n_actions), config.q_init, dtype=np.float64)
+        self._init_values(n_states, n_actions, config, rng)
         self.transition = np.zeros((n_states, n_actions, n_states), dtype=np.float64)
         self.known_pair = np.zeros((n_states, n_actions), dtype=bool)
         self.known_goal = np.zeros(n_states, dtype=bool)
@@ -553,10 +568,6 @@ class MBExpert(_StandaloneAgent):
         normalised: FloatArray = row / row.sum()
         return normalised
 
-    def reward_received(self, state: int) -> None:
-        """Reset ``Q(goal, ·) = 0`` (reference behaviour, X35)."""
-        self.q_values[state] = 0.0
-
     def plan(self, state: int) -> int:
         """Value iteration (SimR); return the number of backups."""
         cfg = self.config
@@ -581,7 +592,3 @@ class MBExpert(_StandaloneAgent):
         reward = self.transition[:, :, self.known_goal] @ self.goal_value[self.known_goal]
         backup = reward + self.config.gamma * (self.transition @ value)
         return float(np.abs(backup - self.q_values)[self.known_pair].sum())
-
-    def action_probabilities(self, state: int) -> FloatArray:
-        """Softmax of ``beta * Q(s, ·)`` (Eq. 2)."""
-        return softmax_probabilities(self.q_values[state], self.config.beta)
