@@ -12,6 +12,8 @@ modified.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -64,6 +66,26 @@ def q_value_backup(
     return backup
 
 
+def _iterate_to_fixed_point(
+    sweep: Callable[[FloatArray], FloatArray],
+    q: FloatArray,
+    tol: float,
+    max_iterations: int,
+    name: str,
+) -> tuple[FloatArray, int]:
+    """Apply ``sweep`` until the max-norm change of one sweep is below ``tol``.
+
+    Returns ``(q, n_sweeps)``; raises ``ValueError`` naming ``name`` after ``max_iterations``.
+    """
+    for iteration in range(1, max_iterations + 1):
+        q_next = sweep(q)
+        change = float(np.max(np.abs(q_next - q))) if q.size else 0.0
+        q = q_next
+        if change < tol:
+            return q, iteration
+    raise ValueError(f"{name} did not converge to tol={tol} in {max_iterations} sweeps")
+
+
 def value_iteration(
     transition: ArrayLike,
     reward: ArrayLike,
@@ -96,13 +118,13 @@ def value_iteration(
     if not 0.0 <= gamma <= 1.0:
         raise ValueError(f"value_iteration: gamma must lie in [0, 1], got {gamma}")
     q = np.zeros(r.shape) if q0 is None else np.array(q0, dtype=np.float64)
-    for iteration in range(1, max_iterations + 1):
-        q_next = r + gamma * (p @ state_values(q, allowed, terminal))
-        change = float(np.max(np.abs(q_next - q))) if q.size else 0.0
-        q = q_next
-        if change < tol:
-            return q, iteration
-    raise ValueError(f"value_iteration did not converge to tol={tol} in {max_iterations} sweeps")
+    return _iterate_to_fixed_point(
+        lambda q_k: r + gamma * (p @ state_values(q_k, allowed, terminal)),
+        q,
+        tol,
+        max_iterations,
+        "value_iteration",
+    )
 
 
 def policy_evaluation(
@@ -137,15 +159,13 @@ def policy_evaluation(
     if not tol > 0:
         raise ValueError(f"policy_evaluation: tol must be > 0, got {tol}")
     done = np.zeros(r.shape[0], bool) if terminal is None else np.asarray(terminal, bool)
-    q = np.zeros(r.shape)
-    for iteration in range(1, max_iterations + 1):
-        v = np.where(done, 0.0, (pi * q).sum(axis=1))
-        q_next = r + gamma * (p @ v)
-        change = float(np.max(np.abs(q_next - q))) if q.size else 0.0
-        q = q_next
-        if change < tol:
-            return q, iteration
-    raise ValueError(f"policy_evaluation did not converge to tol={tol} in {max_iterations} sweeps")
+    return _iterate_to_fixed_point(
+        lambda q_k: r + gamma * (p @ np.where(done, 0.0, (pi * q_k).sum(axis=1))),
+        np.zeros(r.shape),
+        tol,
+        max_iterations,
+        "policy_evaluation",
+    )
 
 
 def bellman_residual(
