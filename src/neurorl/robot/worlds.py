@@ -141,13 +141,7 @@ def mdp_from_counts(
     for s in empty:
         transition[s, :, s] = 1.0
         allowed[s] = True
-    n_states = c.shape[0]
-    reward = np.zeros(n_states)
-    terminal: Sequence[int] = ()
-    if goal is not None:
-        _check_state(goal, n_states, "goal")
-        reward[goal] = reward_value
-        terminal = (goal,)
+    reward, terminal = _terminal_goal(goal, c.shape[0], reward_value)
     return RobotMDP(
         transition,
         counts=c,
@@ -232,12 +226,7 @@ def circular_maze(
     folder = _folder(data_dir, "Massi2022")
     counts = circular_maze_counts(folder)
     transition = circular_maze_transition(world, tie_rule=tie_rule, source=source, data_dir=folder)
-    reward = np.zeros(CIRCULAR_N_STATES)
-    terminal: Sequence[int] = ()
-    if goal is not None:
-        _check_state(goal, CIRCULAR_N_STATES, "goal")
-        reward[goal] = reward_value
-        terminal = (goal,)
+    reward, terminal = _terminal_goal(goal, CIRCULAR_N_STATES, reward_value)
     return RobotMDP(
         transition,
         counts=counts,
@@ -327,6 +316,18 @@ def realistic_world_map(data_dir: Path | str | None = None) -> OccupancyMap:
     """
     folder = _folder(data_dir, "combining_MB_MF_replay") / "mapDataPath"
     return load_ros_map(folder / "mymap.yaml", first_row="bottom")
+
+
+def _terminal_goal(
+    goal: int | None, n_states: int, reward_value: float
+) -> tuple[FloatArray, tuple[int, ...]]:
+    """``(reward, terminal states)`` of an episodic task whose goal (if any) ends it."""
+    reward = np.zeros(n_states)
+    if goal is None:
+        return reward, ()
+    _check_state(goal, n_states, "goal")
+    reward[goal] = reward_value
+    return reward, (goal,)
 
 
 def _check_state(state: int, n_states: int, what: str) -> None:
