@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from neurorl.analysis.massi2022_figures import save_figure
 from neurorl.experiments.registry import Claim
 from neurorl.runner.results import ResultsDir
 
@@ -138,10 +139,7 @@ def _plot_cumulative(steps: pd.DataFrame, column: str, ylabel: str, path: Path) 
     ax.set_xlabel("action")
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def _plot_tradeoff(summary: pd.DataFrame, path: Path) -> Path:
@@ -165,10 +163,7 @@ def _plot_tradeoff(summary: pd.DataFrame, path: Path) -> Path:
     ax.set_xlabel("cumulative inference cost (normalised)")
     ax.set_ylabel("cumulative reward (normalised)")
     ax.legend(fontsize=6, loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def _plot_control(steps: pd.DataFrame, path: Path) -> Path:
@@ -185,10 +180,7 @@ def _plot_control(steps: pd.DataFrame, path: Path) -> Path:
     ax.set_ylabel("share of decisions by MB")
     if len(hybrid):
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def plot_hybrid(results: ResultsDir) -> list[Path]:

@@ -29,6 +29,7 @@ import pandas as pd
 from numpy.typing import NDArray
 from scipy import stats
 
+from neurorl.analysis.massi2022_figures import save_figure
 from neurorl.runner.results import ResultsDir
 
 FloatArray = NDArray[np.float64]
@@ -157,10 +158,7 @@ def _figure_1b(
     bottom.set_ylim(-0.05, 1.05)
     top.legend(fontsize=8, loc="upper right")
     top.set_title(f"Massi et al. 2022, Fig. 1B (mean ± {band.upper()} over individuals)")
-    fig.tight_layout()
-    path = results.figures_dir / "fig1b_tmaze_learning.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, results.figures_dir / "fig1b_tmaze_learning.png", dpi=120)
     return path
 
 
@@ -200,10 +198,7 @@ def _figure_1a(results: ResultsDir, q_values: pd.DataFrame) -> Path:
         f"Fig. 1A: MF backward replay after 3 trials\n({rewards} rewarded, individual {individual})",
         fontsize=10,
     )
-    fig.tight_layout()
-    path = results.figures_dir / "fig1a_tmaze_q_gradient.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, results.figures_dir / "fig1a_tmaze_q_gradient.png", dpi=120)
     return path
 
 
@@ -450,10 +445,7 @@ def figure_5(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) 
                 body.set_color(AGENT_COLOURS[agent])
             ax.set_xticks(range(1, len(agents) + 1), [AGENT_SHORT[a] for a in agents])
             ax.set_title(f"trials {label}", fontsize=9)
-        fig.tight_layout()
-        path = results.figures_dir / f"fig5_learning_curves_{world}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        path = save_figure(fig, results.figures_dir / f"fig5_learning_curves_{world}.png", dpi=110)
         paths.append(path)
     return paths
 
@@ -558,10 +550,7 @@ def figure_3(results: ResultsDir, distances: pd.DataFrame) -> Path:
         ax.set_title(f"{world}")
         ax.set_ylabel("Fréchet distance to the optimal path (m)")
     fig.suptitle("Fig. 3: trajectories of trials 1-24 against the greedy optimal path")
-    fig.tight_layout()
-    path = results.figures_dir / "fig3_frechet.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    path = save_figure(fig, results.figures_dir / "fig3_frechet.png", dpi=110)
     return path
 
 
@@ -625,10 +614,7 @@ def figure_6(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) 
                 if j == 0:
                     ax.set_ylabel(AGENT_LABELS[agent], fontsize=8)
         fig.suptitle(f"Fig. 6, {world} world, individual {who}: max_a Q / max Q")
-        fig.tight_layout()
-        out = results.figures_dir / f"fig6_q_propagation_{world}.png"
-        fig.savefig(out, dpi=100)
-        plt.close(fig)
+        out = save_figure(fig, results.figures_dir / f"fig6_q_propagation_{world}.png", dpi=100)
         paths.append(out)
     return paths
 
@@ -646,10 +632,7 @@ def figure_2a_10(results: ResultsDir) -> list[Path]:
     draw_voronoi_map(ax, centres, None, occupancy_map=occupancy, state_labels=True,
                      markers={35: "lime", 22: "red", 4: "orange"})  # fmt: skip
     ax.set_title("Fig. 2A: 36 states; start 35 (green), goals 22 then 4")
-    fig.tight_layout()
-    fig2 = results.figures_dir / "fig2a_circular_maze.png"
-    fig.savefig(fig2, dpi=110)
-    plt.close(fig)
+    fig2 = save_figure(fig, results.figures_dir / "fig2a_circular_maze.png", dpi=110)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.5))
     for ax, world in zip(axes, ("stochastic", "deterministic"), strict=True):
         entropy = circular_maze(world, goal=None).entropy  # type: ignore[arg-type]
@@ -657,10 +640,7 @@ def figure_2a_10(results: ResultsDir) -> list[Path]:
                          cmap="magma", colorbar_label="H_env(s) (bits)")  # fmt: skip
         ax.set_title(f"Fig. 10A: Eq. 5 entropy, {world} world\n(max {entropy.max():.2f} bits)",
                      fontsize=10)  # fmt: skip
-    fig.tight_layout()
-    fig10 = results.figures_dir / "fig10a_entropy.png"
-    fig.savefig(fig10, dpi=110)
-    plt.close(fig)
+    fig10 = save_figure(fig, results.figures_dir / "fig10a_entropy.png", dpi=110)
     return [fig2, fig10, _figure_10b(results)]
 
 
@@ -678,10 +658,7 @@ def _figure_10b(results: ResultsDir) -> Path:
                      colorbar_label="H_env(s) (bits)", state_labels=True)  # fmt: skip
     ax.set_title(f"Fig. 10B: Eq. 5 entropy, real arena\n(max {entropy.max():.2f} bits)",
                  fontsize=10)  # fmt: skip
-    fig.tight_layout()
-    path = results.figures_dir / "fig10b_entropy_real_arena.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    path = save_figure(fig, results.figures_dir / "fig10b_entropy_real_arena.png", dpi=110)
     return path
 
 
@@ -835,10 +812,7 @@ def alpha_sweep_figures(results: ResultsDir) -> list[Path]:
     ax.set_ylabel("action_det + action_stoch (Eq. 6)")
     ax.set_title("Fig. 4B")
     ax.legend()
-    fig.tight_layout()
-    path = results.figures_dir / "fig4_alpha_sweep.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    path = save_figure(fig, results.figures_dir / "fig4_alpha_sweep.png", dpi=110)
     return [path]
 
 
