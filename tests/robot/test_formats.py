@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -115,22 +116,55 @@ def test_map_data() -> None:
 
 
 # ------------------------------------------------------------------ malformed files
-def test_counts_bad_lines(tmp_path: Path) -> None:
-    p = write(tmp_path, "c.txt", "0,0,1, 2.0\n0,1,x, 1.0\n")
-    with raises_at(p, 2, "state s1 'x' is not a number"):
-        load_transition_counts(p)
-    p = write(tmp_path, "neg.txt", "0,0,1, 2.0\n0,1,1, -1.0\n")
-    with raises_at(p, 2, "negative"):
-        load_transition_counts(p)
-    p = write(tmp_path, "frac.txt", "0,0,1, 2.5\n")
-    with raises_at(p, 1, "whole number"):
-        load_transition_counts(p)
-    p = write(tmp_path, "range.txt", "0,0,1, 2.0\n0,1,36, 1.0\n")
-    with raises_at(p, 2, r"state s1 36 out of range \[0, 36\)"):
-        load_transition_counts(p, n_states=36)
-    p = write(tmp_path, "act.txt", "0,8,1, 2.0\n")
-    with raises_at(p, 1, "action a 8 out of range"):
-        load_transition_counts(p)
+# (file name, content, loader, keyword arguments, line of the error, message pattern)
+MALFORMED: list[tuple[str, str, Callable[..., object], dict[str, Any], int, str]] = [
+    ("c.txt", "0,0,1, 2.0\n0,1,x, 1.0\n", load_transition_counts, {}, 2,
+     "state s1 'x' is not a number"),
+    ("neg.txt", "0,0,1, 2.0\n0,1,1, -1.0\n", load_transition_counts, {}, 2, "negative"),
+    ("frac.txt", "0,0,1, 2.5\n", load_transition_counts, {}, 1, "whole number"),
+    ("range.txt", "0,0,1, 2.0\n0,1,36, 1.0\n", load_transition_counts, {"n_states": 36}, 2,
+     r"state s1 36 out of range \[0, 36\)"),
+    ("act.txt", "0,8,1, 2.0\n", load_transition_counts, {}, 1, "action a 8 out of range"),
+    ("t.txt", "0,0,0, 0.5\n0,0,1, 0.4\n1,0,1, 1.0\n", load_transition_table,
+     {"n_states": 2}, 2, r"\(s0=0, a=0\) sum to 0.9"),
+    ("t2.txt", "0,0,0, 1.5\n", load_transition_table, {"n_states": 2}, 1, r"not in \[0, 1\]"),
+    ("s.csv", "x,y\n", load_state_coords, {}, 1, "header 'state,x,y'"),
+    ("s2.csv", "state,x,y\n0,0.1,0.2\n0,0.3,0.4\n", load_state_coords, {}, 3,
+     "already given at line 2"),
+    ("s3.csv", "state,x,y\n0,0.1,0.2\n5,0.3,0.4\n", load_state_coords, {}, 3, "out of range"),
+    ("v.dat", "0 0 0 0\n1 0.5\n", load_voronoi_centres, {}, 2, "expected 'id x y"),
+    ("k.txt", "# c\ninit 0 32\ngoal 18\n", load_key_states, {}, 3,
+     "expected 'goal STATE VALUE'"),
+    ("k2.txt", "init 0 40\ngoal 18 1\n", load_key_states, {"n_states": 38}, 1, "out of range"),
+    ("k3.txt", "init 0\ngoal 1 1\nteleport 3\n", load_key_states, {}, 3,
+     "unknown keyword 'teleport'"),
+    ("p.dat", "1.0 0 0 0 0 1\n2.0 0 0 0 0\n", load_pose_log, {}, 2, "expected 6 fields"),
+    ("p2.dat", "1.0 0 0 0 0 2\n2.0 0 0 0 1 1\n", load_pose_log, {}, 2, "n_cells decreases"),
+    ("p3.dat", "1.0 0 0 0 0 1\n2.0 0 0 0 3 2\n", load_pose_log, {}, 2, "cell id 3 >= 2 cells"),
+    ("p4.dat", "1.0 0 nan 0 0 1\n", load_pose_log, {}, 1, "y 'nan' is not finite"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "loader", "kwargs", "line", "message"),
+    MALFORMED,
+    ids=[case[0] for case in MALFORMED],
+)
+def test_malformed_file_error_names_file_and_line(
+    tmp_path: Path,
+    name: str,
+    text: str,
+    loader: Callable[..., object],
+    kwargs: dict[str, Any],
+    line: int,
+    message: str,
+) -> None:
+    p = write(tmp_path, name, text)
+    with raises_at(p, line, message):
+        loader(p, **kwargs)
+
+
+def test_counts_duplicate_lines(tmp_path: Path) -> None:
     p = write(tmp_path, "dup.txt", "0,0,1, 2.0\n\n0,0,1, 1.0\n")
     with raises_at(p, 3, "already listed at line 1"):
         load_transition_counts(p)
@@ -147,30 +181,6 @@ def test_counts_short_line_only_skipped_at_the_end(tmp_path: Path) -> None:
     assert counts.total == 3 and counts.skipped_lines == (3,)
     with raises_at(p, 3, "expected 4"):
         load_transition_counts(p, short_lines="error")
-
-
-def test_table_errors(tmp_path: Path) -> None:
-    p = write(tmp_path, "t.txt", "0,0,0, 0.5\n0,0,1, 0.4\n1,0,1, 1.0\n")
-    with raises_at(p, 2, r"\(s0=0, a=0\) sum to 0.9"):
-        load_transition_table(p, n_states=2)
-    p = write(tmp_path, "t2.txt", "0,0,0, 1.5\n")
-    with raises_at(p, 1, r"not in \[0, 1\]"):
-        load_transition_table(p, n_states=2)
-
-
-def test_state_coords_errors(tmp_path: Path) -> None:
-    p = write(tmp_path, "s.csv", "x,y\n")
-    with raises_at(p, 1, "header 'state,x,y'"):
-        load_state_coords(p)
-    p = write(tmp_path, "s2.csv", "state,x,y\n0,0.1,0.2\n0,0.3,0.4\n")
-    with raises_at(p, 3, "already given at line 2"):
-        load_state_coords(p)
-    p = write(tmp_path, "s3.csv", "state,x,y\n0,0.1,0.2\n5,0.3,0.4\n")
-    with raises_at(p, 3, "out of range"):
-        load_state_coords(p)
-    p = write(tmp_path, "v.dat", "0 0 0 0\n1 0.5\n")
-    with raises_at(p, 2, "expected 'id x y"):
-        load_voronoi_centres(p)
 
 
 def test_realistic_world_errors(tmp_path: Path) -> None:
@@ -193,33 +203,6 @@ def test_realistic_world_errors(tmp_path: Path) -> None:
     assert load_realistic_world(p).counts[0, 1, 1] == 5
     with pytest.raises(RobotDataError, match=r"transitions\[1\].*already listed"):
         load_realistic_world(p, duplicates="error")
-
-
-def test_key_states_errors(tmp_path: Path) -> None:
-    p = write(tmp_path, "k.txt", "# c\ninit 0 32\ngoal 18\n")
-    with raises_at(p, 3, "expected 'goal STATE VALUE'"):
-        load_key_states(p)
-    p = write(tmp_path, "k2.txt", "init 0 40\ngoal 18 1\n")
-    with raises_at(p, 1, "out of range"):
-        load_key_states(p, n_states=38)
-    p = write(tmp_path, "k3.txt", "init 0\ngoal 1 1\nteleport 3\n")
-    with raises_at(p, 3, "unknown keyword 'teleport'"):
-        load_key_states(p)
-
-
-def test_pose_log_errors(tmp_path: Path) -> None:
-    p = write(tmp_path, "p.dat", "1.0 0 0 0 0 1\n2.0 0 0 0 0\n")
-    with raises_at(p, 2, "expected 6 fields"):
-        load_pose_log(p)
-    p = write(tmp_path, "p2.dat", "1.0 0 0 0 0 2\n2.0 0 0 0 1 1\n")
-    with raises_at(p, 2, "n_cells decreases"):
-        load_pose_log(p)
-    p = write(tmp_path, "p3.dat", "1.0 0 0 0 0 1\n2.0 0 0 0 3 2\n")
-    with raises_at(p, 2, "cell id 3 >= 2 cells"):
-        load_pose_log(p)
-    p = write(tmp_path, "p4.dat", "1.0 0 nan 0 0 1\n")
-    with raises_at(p, 1, "y 'nan' is not finite"):
-        load_pose_log(p)
 
 
 def test_pgm_and_yaml(tmp_path: Path) -> None:
