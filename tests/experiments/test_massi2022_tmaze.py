@@ -19,6 +19,7 @@ from neurorl.envs.tmaze import (
     tmaze_rewards,
 )
 from neurorl.experiments import massi2022_common as common
+from neurorl.experiments import massi2022_kernels as kernels
 from neurorl.experiments.massi2022_common import AGENTS, AgentParameters, simulate
 from neurorl.experiments.massi2022_tmaze import (
     REFERENCE,
@@ -96,7 +97,7 @@ def _queue(capacity: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def test_priority_queue_rules() -> None:
     s, a, p = _queue(3)
-    insert = common._pq_insert.py_func
+    insert = kernels._pq_insert.py_func
     n = 0
     n = insert(s, a, p, n, 1, 0, 0.5, 0.001, False)
     n = insert(s, a, p, n, 2, 0, 0.0005, 0.001, False)  # below epsilon: ignored
@@ -120,14 +121,14 @@ def test_mf_replay_backward_pass_by_hand() -> None:
     buf_r, buf_n = np.array([1.0, 0.0]), np.array([2, 1])
     counts = np.zeros((3, 1), np.int64)
     rng = np.random.default_rng(0)
-    passes = common._mf_replay.py_func(
+    passes = kernels._mf_replay.py_func(
         q, buf_s, buf_a, buf_r, buf_n, 2, False, False, 0.5, 0.9, 1e-3, 0, 1, 10, counts, True, rng
     )
     # one fixed pass: Q(1) = 0.5; then Q(0) = 0.5 * 0.9 * 0.5 = 0.225 (backward propagates at once)
     assert passes == 1 and q[:, 0].tolist() == [0.225, 0.5, 0.0]
     assert counts[:, 0].tolist() == [1, 1, 0]
     q[:] = 0.0
-    passes = common._mf_replay.py_func(
+    passes = kernels._mf_replay.py_func(
         q, buf_s, buf_a, buf_r, buf_n, 2, False, False, 0.5, 0.9, 1e-3, 0, 0, 10_000, counts, False,
         rng,
     )  # fmt: skip
@@ -147,7 +148,7 @@ def test_stop_rules_on_cancelling_changes() -> None:
     passes = {}
     for name, rule in common.MF_STOP.items():
         q = np.zeros((2, 1))
-        passes[name] = common._mf_replay.py_func(
+        passes[name] = kernels._mf_replay.py_func(
             q, buf_s, buf_a, buf_r, buf_n, 2, False, False, 0.5, 0.9, 1e-3, rule, 0, 50, counts,
             False, rng,
         )  # fmt: skip
@@ -165,11 +166,11 @@ def test_mb_backup_and_predecessors_by_hand() -> None:
     reward_sas = np.zeros_like(model)
     reward_sas[0, 0, 2] = 1.0
     q = np.array([[0.0, 0.0], [0.2, 0.4], [0.0, 0.0]])
-    backup = common._mb_backup.py_func
+    backup = kernels._mb_backup.py_func
     # Eq. 4, per-transition reward: 0.75 * (0 + 0.9 * 0.4) + 0.25 * (1 + 0.9 * 0)
     assert backup(q, model, reward_sas, np.zeros((3, 2)), True, 0.9, 0, 0) == pytest.approx(0.52)
     pq = _queue(4)
-    size = common._queue_predecessors.py_func(
+    size = kernels._queue_predecessors.py_func(
         2, 1.0, q, model, counts, reward_sas, np.zeros((3, 2)), *pq, 0, 0.9, 1e-3, False, False,
         True, False, False, np.random.default_rng(0),
     )  # fmt: skip
@@ -178,7 +179,7 @@ def test_mb_backup_and_predecessors_by_hand() -> None:
 
 
 def test_softmax_sample_inverse_cdf() -> None:
-    sample = common._softmax_sample.py_func
+    sample = kernels._softmax_sample.py_func
     q = np.array([0.0, np.log(3.0), 5.0])
     allowed = np.array([True, True, False])
     # beta = 1: P = (1/4, 3/4, 0); u below 0.25 -> action 0, above -> action 1, never 2
