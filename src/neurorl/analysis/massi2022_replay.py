@@ -1,8 +1,6 @@
-"""Figures and statistics of Massi et al. (2022), experiments 1 and 2, from saved tables only.
+"""Figures and statistics of Massi et al. (2022), experiment 2, from saved tables only.
 
-Experiment 1 (``massi2022-tmaze``): Fig. 1B, reward rate and ln(model iterations) per trial,
-mean and band over individuals, the reward switch marked; Fig. 1A, the ``max_a Q`` gradient over
-the maze after 3 trials of MF backward replay.
+(Experiment 1's figures and statistics are in :mod:`neurorl.analysis.massi2022_tmaze`.)
 
 Experiment 2 (``massi2022-circular``): Fig. 5, quartiles of the number of actions per trial on a
 log axis, with Kruskal-Wallis and pairwise Mann-Whitney U tests in the trial windows 1-5,
@@ -16,7 +14,6 @@ experiment modules wrap for the reproduction report.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, cast
 
@@ -26,294 +23,19 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-from numpy.typing import NDArray
 from scipy import stats
 
-from neurorl.analysis.massi2022_figures import save_figure
+from neurorl.analysis.massi2022_figures import (
+    AGENT_COLOURS,
+    AGENT_LABELS,
+    AGENT_SHORT,
+    ClaimDict,
+    FloatArray,
+    agents_present,
+    run_config,
+    save_figure,
+)
 from neurorl.runner.results import ResultsDir
-
-FloatArray = NDArray[np.float64]
-
-AGENT_ORDER = ("mf-no-replay", "mf-backward", "mf-shuffled", "mb-prioritized-sweeping")
-AGENT_LABELS = {
-    "mf-no-replay": "MF no replay",
-    "mf-backward": "MF backward replay",
-    "mf-shuffled": "MF shuffled replay",
-    "mb-prioritized-sweeping": "MB prioritized sweeping",
-}
-AGENT_SHORT = {
-    "mf-no-replay": "none",
-    "mf-backward": "backward",
-    "mf-shuffled": "shuffled",
-    "mb-prioritized-sweeping": "PS",
-}
-AGENT_COLOURS = {
-    "mf-no-replay": "tab:grey",
-    "mf-backward": "tab:blue",
-    "mf-shuffled": "tab:orange",
-    "mb-prioritized-sweeping": "tab:green",
-}
-ClaimDict = dict[str, Any]
-
-
-def _agents(table: pd.DataFrame) -> list[str]:
-    present = set(table["agent"])
-    return [a for a in AGENT_ORDER if a in present]
-
-
-# --- experiment 1 --------------------------------------------------------------------------------
-
-
-def aligned_trials(trials: pd.DataFrame, trials_per_phase: int) -> pd.DataFrame:
-    """Index trials from the start of their reward phase.
-
-    Phase k covers aligned trials ``k n .. k n + n - 1``. Under the paper's trial schedule this is the trial number. Under the reference step schedule
-    (switch at step 2,000) it keeps each phase's first ``trials_per_phase`` trials, as the
-    reference figure keeps trials 1-100 and TC..TC+99 (TC: the first trial under the new rule).
-    """
-    table = trials.sort_values(["agent", "individual", "trial"]).copy()
-    first = table.groupby(["agent", "individual", "phase"])["trial"].transform("min")
-    table["trial_in_phase"] = table["trial"] - first
-    table = table[table["trial_in_phase"] < trials_per_phase]
-    table["aligned_trial"] = table["phase"] * trials_per_phase + table["trial_in_phase"]
-    return table
-
-
-def iterations_measure(trials: pd.DataFrame, metric: str, buffer_size: int) -> FloatArray:
-    """Fig. 1B top, one value per trial (X9).
-
-    ``total``: ln of every Q update of the trial, online plus replay; ``replay_only``:
-    ln(1 + replay updates); ``reference``: the MATLAB figure's ``ln(n + max(0, replay - N n))``.
-    """
-    steps = trials["n_actions"].to_numpy(dtype=np.float64)
-    replay = trials["replay_iterations"].to_numpy(dtype=np.float64)
-    if metric == "total":
-        return np.asarray(np.log(steps + replay), dtype=np.float64)
-    if metric == "replay_only":
-        return np.asarray(np.log1p(replay), dtype=np.float64)
-    if metric == "reference":
-        return np.asarray(np.log(steps + np.maximum(0.0, replay - buffer_size * steps)))
-    raise ValueError(f"iterations_metric must be total, replay_only or reference, got {metric!r}")
-
-
-def reward_rate_curves(trials: pd.DataFrame) -> pd.DataFrame:
-    """Mean, SD and SEM over individuals of 'rewarded in this trial', per agent and trial."""
-    table = trials.assign(rewarded=(trials["reward"] > 0).astype(float))
-    grouped = table.groupby(["agent", "aligned_trial"])["rewarded"]
-    out = grouped.agg(["mean", "std", "count"]).reset_index()
-    out["sem"] = out["std"] / np.sqrt(out["count"])
-    return out
-
-
-def _config(results: ResultsDir) -> dict[str, Any]:
-    config: dict[str, Any] = results.config().get("config", {})
-    return config
-
-
-def tmaze_figures(results: ResultsDir) -> list[Path]:
-    """Draw Fig. 1B and Fig. 1A into ``results.figures_dir``."""
-    config = _config(results)
-    per_phase = int(config.get("trials_per_phase", 100))
-    trials = aligned_trials(results.table("trials"), per_phase)
-    paths = [_figure_1b(results, trials, config, per_phase)]
-    if "q_values" in results.tables():
-        paths.append(_figure_1a(results, results.table("q_values")))
-    return paths
-
-
-def _figure_1b(
-    results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any], per_phase: int
-) -> Path:
-    metric = str(config.get("iterations_metric", "total"))
-    band = str(config.get("band", "sem"))
-    trials = trials.assign(
-        log_iterations=iterations_measure(trials, metric, int(config.get("buffer_size", 54)))
-    )
-    rates = reward_rate_curves(trials)
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for agent in _agents(trials):
-        colour = AGENT_COLOURS[agent]
-        it = trials[trials["agent"] == agent].groupby("aligned_trial")["log_iterations"]
-        mean, spread = it.mean(), it.std()
-        if band == "sem":
-            spread = spread / np.sqrt(it.count())
-        top.plot(mean.index, mean, color=colour, label=AGENT_LABELS[agent], lw=1.5)
-        top.fill_between(mean.index, mean - spread, mean + spread, color=colour, alpha=0.2)
-        r = rates[rates["agent"] == agent]
-        bottom.plot(r["aligned_trial"], r["mean"], color=colour, lw=1.5)
-        spread_rate = r["sem"] if band == "sem" else r["std"]
-        bottom.fill_between(
-            r["aligned_trial"],
-            r["mean"] - spread_rate,
-            r["mean"] + spread_rate,
-            color=colour,
-            alpha=0.2,
-        )
-    for ax in (top, bottom):
-        ax.axvline(per_phase - 0.5, color="k", ls="--", lw=0.8)
-    top.set_ylabel({"total": "ln(# model iterations)", "replay_only": "ln(1 + # replay updates)"}
-                   .get(metric, "ln(# iterations), reference formula"))  # fmt: skip
-    bottom.set_ylabel("reward rate")
-    bottom.set_xlabel("trial (reward moves to the right arm at the dashed line)")
-    bottom.set_ylim(-0.05, 1.05)
-    top.legend(fontsize=8, loc="upper right")
-    top.set_title(f"Massi et al. 2022, Fig. 1B (mean ± {band.upper()} over individuals)")
-    path = save_figure(fig, results.figures_dir / "fig1b_tmaze_learning.png", dpi=120)
-    return path
-
-
-def pick_fig1a_individual(q_values: pd.DataFrame, agent: str = "mf-backward") -> int:
-    """The individual shown in Fig. 1A.
-
-    The first with 2 rewarded trials out of 3 (the caption's "2 correct / 1 error"), else the
-    one with most rewards.
-    """
-    table = q_values[q_values["agent"] == agent].groupby("individual")["rewards_so_far"].first()
-    two = table[table == 2]
-    chosen = two.index[0] if len(two) else table.idxmax()
-    return int(cast(int, chosen))
-
-
-def _figure_1a(results: ResultsDir, q_values: pd.DataFrame) -> Path:
-    from neurorl.envs.tmaze import load_tmaze
-
-    maze = load_tmaze()
-    individual = pick_fig1a_individual(q_values)
-    rows = q_values[(q_values["agent"] == "mf-backward") & (q_values["individual"] == individual)]
-    grid = np.full((6, 9), np.nan)
-    for state, value in zip(rows["state"], rows["max_q"], strict=True):
-        if maze.corridor[state]:
-            x, y = maze.coordinates[state]
-            grid[y - 1, x - 1] = value
-    fig, ax = plt.subplots(figsize=(6, 4))
-    image = ax.imshow(grid, cmap="viridis", origin="upper")
-    fig.colorbar(image, ax=ax, label="max_a Q(s, a)")
-    for state in np.flatnonzero(maze.corridor):
-        x, y = maze.coordinates[state]
-        ax.text(x - 1, y - 1, str(state + 1), ha="center", va="center", fontsize=6, color="w")
-    ax.set_xticks([])
-    ax.set_yticks([])
-    rewards = int(rows["rewards_so_far"].iloc[0])
-    ax.set_title(
-        f"Fig. 1A: MF backward replay after 3 trials\n({rewards} rewarded, individual {individual})",
-        fontsize=10,
-    )
-    path = save_figure(fig, results.figures_dir / "fig1a_tmaze_q_gradient.png", dpi=120)
-    return path
-
-
-def moving_average(values: Sequence[float] | FloatArray, window: int) -> FloatArray:
-    """Trailing mean over ``window`` values (shorter at the start)."""
-    x = np.asarray(values, dtype=np.float64)
-    cumulative = np.concatenate([[0.0], np.cumsum(x)])
-    idx = np.arange(1, len(x) + 1)
-    lo = np.maximum(0, idx - window)
-    out: FloatArray = (cumulative[idx] - cumulative[lo]) / (idx - lo)
-    return out
-
-
-def trials_to_criterion(rate: FloatArray, fraction: float = 0.9, window: int = 10) -> int:
-    """First trial (1-based) at which the moving average reaches ``fraction`` of its best.
-
-    The average runs over the last ``window`` trials of the reward rate.
-    """
-    smooth = moving_average(rate, window)
-    return int(np.argmax(smooth >= fraction * smooth.max())) + 1
-
-
-def tmaze_summary(trials: pd.DataFrame, per_phase: int) -> dict[str, dict[str, float]]:
-    """Numbers behind the claims: per agent, learning speed, rates and replay iterations."""
-    table = aligned_trials(trials, per_phase)
-    rates = reward_rate_curves(table)
-    summary: dict[str, dict[str, float]] = {}
-    for agent in _agents(table):
-        r = rates[rates["agent"] == agent].set_index("aligned_trial")["mean"]
-        first, second = r.loc[: per_phase - 1].to_numpy(), r.loc[per_phase:].to_numpy()
-        it = table[table["agent"] == agent].groupby("aligned_trial")["replay_iterations"]
-        iters = it.mean()
-        summary[agent] = {
-            "trials_to_90pct_best": float(trials_to_criterion(first)),
-            "best_rate_phase1": float(moving_average(first, 10).max()),
-            "rate_trials_1_10": float(first[:10].mean()),
-            "rate_trials_11_100": float(first[10:].mean()),
-            "rate_after_switch_1_5": float(second[:5].mean()) if len(second) else np.nan,
-            "rate_after_switch_11_100": float(second[10:].mean()) if len(second) else np.nan,
-            "min_rate_after_switch": float(second[:10].min()) if len(second) else np.nan,
-            "mean_iterations_trials_1_10": float(iters.loc[:9].mean()),
-            "median_iterations_trials_21_100": float(it.median().loc[20 : per_phase - 1].median()),
-            "peak_iterations_after_switch": float(iters.loc[per_phase : per_phase + 9].max()),
-        }
-    return summary
-
-
-def tmaze_claims(results: ResultsDir) -> list[ClaimDict]:
-    """Section 2.2 findings checked on the saved trials table."""
-    per_phase = int(_config(results).get("trials_per_phase", 100))
-    summary = tmaze_summary(results.table("trials"), per_phase)
-    fig = "fig1b_tmaze_learning.png"
-    claims: list[ClaimDict] = []
-    replay_agents = [a for a in ("mf-backward", "mf-shuffled", "mb-prioritized-sweeping")
-                     if a in summary]  # fmt: skip
-    if "mf-no-replay" in summary:
-        s = summary["mf-no-replay"]
-        claims.append({
-            "claim": "MF without replay needs about 60-70 trials to reach its best reward rate",
-            "measured": f"{s['trials_to_90pct_best']:.0f} trials to 90% of its best 10-trial "
-            f"mean rate ({s['best_rate_phase1']:.2f})",
-            "holds": bool(40 <= s["trials_to_90pct_best"] <= 100),
-            "figure": fig,
-        })  # fmt: skip
-        claims.append({
-            "claim": "MF without replay barely recovers within the 100 trials after the switch",
-            "measured": f"mean reward rate {s['rate_after_switch_11_100']:.2f} in trials "
-            f"11-100 after the switch (before: {s['rate_trials_11_100']:.2f})",
-            "holds": bool(s["rate_after_switch_11_100"] < 0.5),
-            "figure": fig,
-        })  # fmt: skip
-    for agent in replay_agents:
-        s = summary[agent]
-        fast = s["trials_to_90pct_best"] <= 15 and s["rate_trials_11_100"] >= 0.85
-        claims.append({
-            "claim": f"{AGENT_LABELS[agent]} reaches a reward rate near 1 within ~10 trials",
-            "measured": f"90% of best after {s['trials_to_90pct_best']:.0f} trials; mean rate "
-            f"{s['rate_trials_11_100']:.2f} in trials 11-100",
-            "holds": bool(fast),
-            "figure": fig,
-        })  # fmt: skip
-        recovers = s["min_rate_after_switch"] < 0.8 and s["rate_after_switch_11_100"] >= 0.85
-        claims.append({
-            "claim": f"{AGENT_LABELS[agent]} drops briefly after the switch and recovers quickly",
-            "measured": f"lowest rate {s['min_rate_after_switch']:.2f} in the 10 trials after "
-            f"the switch, mean {s['rate_after_switch_11_100']:.2f} afterwards",
-            "holds": bool(recovers),
-            "figure": fig,
-        })  # fmt: skip
-        burst = s["peak_iterations_after_switch"] > 10 * max(
-            s["median_iterations_trials_21_100"], 1.0
-        )
-        claims.append({
-            "claim": f"{AGENT_LABELS[agent]}: replay is low most of the time, with a sharp "
-            "peak after the switch",
-            "measured": f"median {s['median_iterations_trials_21_100']:.0f} replay updates per "
-            f"trial in trials 21-100, peak of the mean {s['peak_iterations_after_switch']:.0f} "
-            "in the 10 trials after the switch",
-            "holds": bool(burst),
-            "figure": fig,
-        })  # fmt: skip
-    mf_replays = [a for a in ("mf-backward", "mf-shuffled") if a in summary]
-    if "mb-prioritized-sweeping" in summary and mf_replays:
-        ps = summary["mb-prioritized-sweeping"]["mean_iterations_trials_1_10"]
-        mf = min(summary[a]["mean_iterations_trials_1_10"] for a in mf_replays)
-        claims.append({
-            "claim": "MB prioritized sweeping performs far fewer replay iterations than the MF "
-            "replays in the first 5-10 trials",
-            "measured": f"mean replay updates per trial in trials 1-10: PS {ps:.0f}, fewest "
-            f"MF replay {mf:.0f} (ratio {ps / max(mf, 1.0):.2f})",
-            "holds": bool(ps < 0.75 * mf),
-            "figure": fig,
-        })  # fmt: skip
-    return claims
-
 
 # --- experiment 2 --------------------------------------------------------------------------------
 
@@ -362,7 +84,7 @@ def window_means(
     lo, hi = window
     table = trials[(trials["world"] == world) & (trials["trial"] >= lo) & (trials["trial"] < hi)]
     means = table.groupby(["agent", "individual"])["n_actions"].mean()
-    return {a: means.loc[a].to_numpy(dtype=np.float64) for a in _agents(table)}
+    return {a: means.loc[a].to_numpy(dtype=np.float64) for a in agents_present(table)}
 
 
 def window_statistics(
@@ -420,7 +142,7 @@ def figure_5(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) 
         fig = plt.figure(figsize=(11, 7))
         grid = fig.add_gridspec(2, 4, height_ratios=(1.3, 1))
         top = fig.add_subplot(grid[0, :])
-        for agent in _agents(table):
+        for agent in agents_present(table):
             q = (
                 table[table["agent"] == agent]
                 .groupby("trial")["n_actions"]
@@ -522,7 +244,7 @@ def frechet_table(
 def frechet_tests(distances: pd.DataFrame) -> pd.DataFrame:
     """Kruskal-Wallis H-test, deterministic against stochastic world, per agent (Fig. 3)."""
     rows = []
-    for agent in _agents(distances):
+    for agent in agents_present(distances):
         d = distances[distances["agent"] == agent]
         det = d.loc[d["world"] == "deterministic", "frechet"].to_numpy()
         sto = d.loc[d["world"] == "stochastic", "frechet"].to_numpy()
@@ -541,7 +263,7 @@ def figure_3(results: ResultsDir, distances: pd.DataFrame) -> Path:
                              squeeze=False)  # fmt: skip
     for ax, world in zip(axes[0], worlds, strict=True):
         d = distances[distances["world"] == world]
-        agents = _agents(d)
+        agents = agents_present(d)
         data = [d.loc[d["agent"] == a, "frechet"].to_numpy() for a in agents]
         ax.violinplot(data, showmeans=True)
         for k, values in enumerate(data, start=1):
@@ -579,7 +301,7 @@ def figure_6(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) 
     paths = []
     for world in sorted(set(trials["world"])):
         who = representative_individual(trials, world, switch)
-        agents = _agents(trials[trials["world"] == world])
+        agents = agents_present(trials[trials["world"] == world])
         shown = sorted(set(q_values["trial"]))
         fig, axes = plt.subplots(len(agents), len(shown), figsize=(3 * len(shown), 3 * len(agents)),
                                  squeeze=False)  # fmt: skip
@@ -664,7 +386,7 @@ def _figure_10b(results: ResultsDir) -> Path:
 
 def circular_figures(results: ResultsDir) -> list[Path]:
     """All figures of experiment 2 from the saved tables."""
-    config = _config(results)
+    config = run_config(results)
     trials = results.table("trials")
     paths = figure_5(results, trials, config)
     stats_table = window_statistics(trials, _windows(config))
@@ -701,7 +423,7 @@ def circular_claims(results: ResultsDir) -> list[ClaimDict]:
     With fewer than :data:`MIN_INDIVIDUALS_FOR_TESTS` individuals (``--quick``) the tests are
     still computed and shown, but the verdicts are "undecided".
     """
-    config = _config(results)
+    config = run_config(results)
     trials = results.table("trials")
     n_ind = int(trials.groupby(["world", "agent"])["individual"].nunique().min())
     windows = _windows(config)
@@ -797,7 +519,7 @@ def alpha_sweep_figures(results: ResultsDir) -> list[Path]:
     worlds = sorted(set(sweep["world"]))
     fig, axes = plt.subplots(1, len(worlds) + 1, figsize=(5 * (len(worlds) + 1), 4), squeeze=False)
     for ax, world in zip(axes[0], worlds, strict=False):
-        for agent in _agents(sweep):
+        for agent in agents_present(sweep):
             d = sweep[(sweep["world"] == world) & (sweep["agent"] == agent)]
             m = d.groupby("alpha")["mean_actions"].mean()
             ax.plot(m.index, m, "o-", color=AGENT_COLOURS[agent], label=AGENT_LABELS[agent])

@@ -7,7 +7,7 @@ the reward on the left arm and 100 trials with it on the right arm, and writes
 ``trials.parquet`` (one row per agent, individual and trial) and ``q_values.parquet`` (max_a Q
 per state after trial 3, for Fig. 1A). The trial loop and the agents are in
 :mod:`neurorl.experiments.massi2022_common`; the figures and statistics in
-:mod:`neurorl.analysis.massi2022_replay`.
+:mod:`neurorl.analysis.massi2022_tmaze`.
 
 Presets (spec section 5): ``paper`` replays only at the end of a trial, in the departure state;
 ``reference`` follows the MATLAB code: replay on each arrival in state 23, the reward switch at
@@ -240,14 +240,14 @@ def run_unit(config: TMazeConfig, unit: Unit, seed_seq: np.random.SeedSequence) 
 
 def plot(results: ResultsDir) -> list[Path]:
     """Fig. 1B (reward rate and ln iterations per trial) and Fig. 1A (Q gradient)."""
-    from neurorl.analysis import massi2022_replay as analysis
+    from neurorl.analysis import massi2022_tmaze as analysis
 
     return analysis.tmaze_figures(results)
 
 
 def claims(results: ResultsDir) -> list[Claim]:
     """The paper's findings of section 2.2 checked on the saved trials table."""
-    from neurorl.analysis import massi2022_replay as analysis
+    from neurorl.analysis import massi2022_tmaze as analysis
 
     return [Claim(**c) for c in analysis.tmaze_claims(results)]
 
