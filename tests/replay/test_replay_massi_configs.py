@@ -19,6 +19,27 @@ E2_MF = {"alpha": 0.8, "gamma": 0.9, "beta": 15.0, "buffer_size": 90}
 E1_TABLE = StopConfig("sum_delta", 0.001, measure="table")
 E2_ABS = StopConfig("sum_delta", 0.001, max_passes=1000, on_max_passes="warn")
 E2_SIGNED = StopConfig("sum_delta", 0.001, measure="signed", max_passes=1000, on_max_passes="raise")
+E3_MF = {
+    "alpha": 0.6,
+    "gamma": 0.9,
+    "beta": 50.0,
+    "initial_value": 1.0,
+    "buffer_size": 100,
+    "trigger": Trigger("every_step"),
+    "stop": StopConfig("activation", 0.1, replay_constant=100),
+}
+E3_MB = {
+    "planner": "value_iteration",
+    "online_backup": False,
+    "gamma": 0.95,
+    "beta": 50.0,
+    "initial_value": 1.0,
+    "model_window": 30,
+    "reward_model": "goal",
+    "absorbing_goals": True,
+    "trigger": Trigger("every_step"),
+    "stop": StopConfig("bellman_residual", 0.01),
+}
 
 MF_CONFIGS = {
     "e1-mf-none": QReplayConfig(replay="none", **E1_MF),
@@ -33,28 +54,8 @@ MF_CONFIGS = {
     "e2-mf-shuffled-ref": QReplayConfig(
         replay="shuffled", stop=E2_SIGNED, shuffle_buffer="reference", **E2_MF
     ),
-    "e3-mf-expert": QReplayConfig(
-        alpha=0.6,
-        gamma=0.9,
-        beta=50.0,
-        initial_value=1.0,
-        replay="shuffled",
-        reshuffle_each_pass=True,
-        buffer_size=100,
-        trigger=Trigger("every_step"),
-        stop=StopConfig("activation", 0.1, replay_constant=100),
-        budget=100,
-    ),
-    "e3-mf-expert-ref": QReplayConfig(
-        alpha=0.6,
-        gamma=0.9,
-        beta=50.0,
-        initial_value=1.0,
-        replay="uniform",
-        buffer_size=100,
-        trigger=Trigger("every_step"),
-        stop=StopConfig("activation", 0.1, replay_constant=100),
-    ),
+    "e3-mf-expert": QReplayConfig(replay="shuffled", reshuffle_each_pass=True, budget=100, **E3_MF),
+    "e3-mf-expert-ref": QReplayConfig(replay="uniform", **E3_MF),
 }
 MB_CONFIGS = {
     "e1-ps": ModelBasedConfig(
@@ -91,32 +92,8 @@ MB_CONFIGS = {
     "e2-ps-arrival": ModelBasedConfig(
         gamma=0.9, beta=15.0, queue_capacity=90, priority_rule="arrival"
     ),
-    "e3-mb-expert": ModelBasedConfig(
-        planner="value_iteration",
-        online_backup=False,
-        gamma=0.95,
-        beta=50.0,
-        initial_value=1.0,
-        model_window=30,
-        reward_model="goal",
-        absorbing_goals=True,
-        trigger=Trigger("every_step"),
-        stop=StopConfig("bellman_residual", 0.01),
-        budget=200,
-    ),
-    "e3-mb-expert-ref": ModelBasedConfig(
-        planner="value_iteration",
-        online_backup=False,
-        gamma=0.95,
-        beta=50.0,
-        initial_value=1.0,
-        model_window=30,
-        model_window_mode="reference",
-        reward_model="goal",
-        absorbing_goals=True,
-        trigger=Trigger("every_step"),
-        stop=StopConfig("bellman_residual", 0.01),
-    ),
+    "e3-mb-expert": ModelBasedConfig(budget=200, **E3_MB),
+    "e3-mb-expert-ref": ModelBasedConfig(model_window_mode="reference", **E3_MB),
 }
 
 
