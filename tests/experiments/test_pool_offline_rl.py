@@ -257,6 +257,11 @@ def test_quick_run_end_to_end(tmp_path):
     assert expected <= names
     curves = results.table("adaptation")
     assert {"human", "agent"} == set(curves["source"])
+    selection = results.table("td3bc_alpha_selection")
+    assert selection["alpha"].tolist() == [0.2, 2.5]
+    best = selection["alpha"][selection["validation_success_rate"].idxmax()]
+    assert summary["td3bc_selected_alpha"] == best == summary["algorithms"]["td3bc"]["alpha"]
+    assert [v["alpha"] for v in summary["td3bc_alpha_validation"]] == [0.2, 2.5]
     # the humans' recorded actions, executed in the simulator, mostly reproduce their outcomes
     assert (human["simulator_success"] == human["success"]).mean() > 0.8
 
@@ -274,3 +279,74 @@ def test_simulated_study_agent_matches_humans(tmp_path):
     assert max(rates.values()) >= human - 0.05
     assert all(0.0 <= s <= 1.0 for s in sims.values())
     assert isinstance(results.table("summary"), pd.DataFrame)
+
+
+# ---------------------------------------------------------------------- held-out alpha selection
+def _small_selection_config(**overrides):
+    base = dict(
+        n_participants=4,
+        trials_per_block=10,
+        hidden=(16, 16),
+        batch_size=32,
+        td3bc_alpha_grid=(0.0, 2.5),
+        td3bc_selection_steps=20,
+    )
+    return PoolOfflineRLConfig(**(base | overrides))
+
+
+def test_validation_split_holds_out_training_shots_only():
+    pytest.importorskip("neurorl.offline.td3_bc")
+    from neurorl.pool_rl import experiment_parts as parts
+    from neurorl.pool_rl.selection import select_td3bc_alpha, shot_keys, validation_split
+    from neurorl.pool_rl.study import select
+
+    config = _small_selection_config()
+    study = parts.build_study(config, 3)
+    train_keys = set(shot_keys(select(study.dataset, "train")))
+    test_keys = set(shot_keys(select(study.dataset, "test")))
+    assert train_keys and test_keys and not train_keys & test_keys
+
+    chosen = select_td3bc_alpha(config, study, 3)
+    validation = set(chosen.validation_shots)
+    assert validation <= train_keys
+    assert not validation & test_keys
+    unperturbed_train = select(study.dataset, "train", unperturbed=True)
+    n_train = len(unperturbed_train.episodes)
+    assert len(validation) == round(0.2 * n_train)
+    table = chosen.table
+    assert table["alpha"].tolist() == [0.0, 2.5]
+    assert (table["n_validation_shots"] + table["n_fit_shots"] == n_train).all()
+    assert chosen.alpha == table["alpha"][table["validation_success_rate"].idxmax()]
+
+    fit, held = validation_split(unperturbed_train, 0.2, seed=11)
+    fit_keys, held_keys = set(shot_keys(fit)), set(shot_keys(held))
+    assert not fit_keys & held_keys
+    assert fit_keys | held_keys == set(shot_keys(unperturbed_train))
+    with pytest.raises(ValueError, match="training shots only"):
+        validation_split(select(study.dataset, "test"), 0.2, seed=0)
+
+
+def test_selected_alpha_is_the_argmax_of_the_table(monkeypatch):
+    from neurorl.pool_rl import experiment_parts as parts
+    from neurorl.pool_rl import selection
+
+    monkeypatch.setattr(selection, "_CACHE", {})  # the fake scores must not leak into other tests
+    scores = {0.0: 0.30, 0.2: 0.55, 0.5: 0.55, 2.5: 0.10}  # tie: the first in grid order wins
+    monkeypatch.setattr(selection, "validation_success", lambda cfg, *args: scores[cfg.td3bc_alpha])
+    config = _small_selection_config(td3bc_alpha_grid=(0.0, 0.2, 0.5, 2.5))
+    study = parts.build_study(config, 5)
+    chosen = selection.select_td3bc_alpha(config, study, 5)
+    assert chosen.alpha == 0.2
+    assert chosen.table["validation_success_rate"].tolist() == [0.30, 0.55, 0.55, 0.10]
+    config_used, table = parts.with_selected_alpha(config, study, "td3bc", 5)
+    assert config_used.td3bc_alpha == 0.2 and table is not None
+    single = _small_selection_config(td3bc_alpha_grid=(0.5,), td3bc_alpha=1.5)
+    assert parts.with_selected_alpha(single, study, "td3bc", 5) == (single, None)
+    assert parts.with_selected_alpha(config, study, "cql", 5) == (config, None)
+
+
+def test_selection_config_is_validated():
+    with pytest.raises(ValueError, match="td3bc_alpha_grid"):
+        PoolOfflineRLConfig(td3bc_alpha_grid=(0.2, -1.0))
+    with pytest.raises(ValueError, match="td3bc_validation_fraction"):
+        PoolOfflineRLConfig(td3bc_validation_fraction=1.0)

@@ -65,6 +65,16 @@ def summary(results: ResultsDir) -> dict[str, Any]:
         out["success_range_deg"] = [float(row.range_lo), float(row.range_hi)]
         out["hard_range_deg"] = [float(row.hard_lo), float(row.hard_hi)]
         out["force_threshold"] = float(row.force_threshold)
+    selection = _table(results, "td3bc_alpha_selection")
+    if selection is not None and not selection.empty:
+        out["td3bc_alpha_validation"] = [
+            {
+                "alpha": float(r["alpha"]),
+                "validation_success_rate": float(r["validation_success_rate"]),
+            }
+            for r in selection.to_dict("records")
+        ]
+        out["td3bc_selected_alpha"] = selected_alpha(selection)
     fits = adaptation_fits(results)
     if fits is not None:
         out["adaptation_fits"] = [
@@ -77,6 +87,12 @@ def summary(results: ResultsDir) -> dict[str, Any]:
             for r in fits.to_dict("records")
         ]
     return out
+
+
+def selected_alpha(selection: pd.DataFrame) -> float:
+    """The arg-max of the validation table (first in grid order on ties)."""
+    best = int(np.argmax(selection["validation_success_rate"].to_numpy()))
+    return float(selection["alpha"].iloc[best])
 
 
 def adaptation_fits(results: ResultsDir) -> pd.DataFrame | None:
@@ -380,6 +396,19 @@ def claims(results: ResultsDir) -> list[Claim]:
                 f"{algo}: metric {rate:.3f}, simulator {sim:.3f}; humans (recorded) {human:.3f}",
                 bool(rate >= human - 0.05),
                 "success_test.png",
+            )
+        )
+    validation = data.get("td3bc_alpha_validation")
+    if validation:
+        used = data["algorithms"].get("td3bc", {}).get("alpha", math.nan)
+        table = ", ".join(f"{v['alpha']:g}: {v['validation_success_rate']:.3f}" for v in validation)
+        out.append(
+            Claim(
+                "TD3+BC's alpha is the arg-max of the validation success (held-out training shots)",
+                f"validation success by alpha {table}; selected {data['td3bc_selected_alpha']:g}, "
+                f"used {used:g}",
+                bool(used == data["td3bc_selected_alpha"]),
+                None,
             )
         )
     fits = data.get("adaptation_fits")

@@ -7,7 +7,10 @@ impulse force, sparse terminal reward) built from the shot windows around the hi
 first states with the cue's equations of motion up to the hit and scoring the action at the hit
 with the success metric on the cue angle (range and hard range) plus the force threshold
 (Fig. 5.7), and, beyond the report, by executing that action in the shot simulator
-(:mod:`neurorl.pool.physics`, standing in for the report's Unity check, Fig. 5.10). The learned
+(:mod:`neurorl.pool.physics`, standing in for the report's Unity check, Fig. 5.10). TD3+BC's
+alpha is selected on validation shots held out of the training split
+(:mod:`neurorl.pool_rl.selection`), then the agent is retrained on the whole training split and
+evaluated once on the test split. The learned
 policies are also scored by off-policy evaluation (shot-level WIS; FQE when
 ``neurorl.offline.ope`` provides it) next to the simulator result. Finally the report's next
 step: train on the baseline blocks, continue on the rotation blocks and compare the agent's
@@ -71,9 +74,18 @@ class PoolOfflineRLConfig:
     """Soft target-update rate; 0 keeps each algorithm's default (report, CQL: 0.001)."""
     cql_action_samples: int = 4
     """CQL sampled actions per group (report: 10; fewer keeps CPU runs short)."""
-    td3bc_alpha: float = 0.2
-    """TD3+BC trade-off alpha (paper: 2.5, which sends the cue angle away from the success range
-    on this data; 0.2 from a sweep over 0, 0.2, 0.5, 2.5, see the docs)."""
+    td3bc_alpha: float = 2.5
+    """TD3+BC trade-off alpha (paper: 2.5); used as given only when ``td3bc_alpha_grid`` has
+    fewer than two values, otherwise replaced by the held-out selection."""
+    td3bc_alpha_grid: tuple[float, ...] = (0.0, 0.2, 0.5, 2.5)
+    """Alphas among which TD3+BC's is selected on validation shots held out of the training
+    split (never the test split; :mod:`neurorl.pool_rl.selection`). Fewer than two values: no
+    selection, ``td3bc_alpha`` is used."""
+    td3bc_validation_fraction: float = 0.2
+    """Share of the training shots held out (by shot, seeded from the run seed) to select alpha."""
+    td3bc_selection_steps: int = 2000
+    """Gradient steps of each selection run on the fit part (0: ``steps``); fewer than ``steps``
+    keeps the default run within minutes on 2 cores."""
     fqe_steps: int = 1500
     """Gradient steps of fitted Q evaluation (0: skip FQE)."""
     failure_reward: float = 0.0
@@ -124,10 +136,21 @@ class PoolOfflineRLConfig:
             raise ValueError("need learning_rate >= 0, 0 <= tau <= 1 and 0 < lr_decay <= 1")
         if self.eval_every < 1 or self.adaptation_steps < self.adaptation_points:
             raise ValueError("need eval_every >= 1 and adaptation_steps >= adaptation_points")
-        if self.td3bc_alpha < 0 or self.fqe_steps < 0:
-            raise ValueError("td3bc_alpha and fqe_steps must be >= 0")
+        if self.td3bc_alpha < 0 or self.fqe_steps < 0 or self.td3bc_selection_steps < 0:
+            raise ValueError("td3bc_alpha, fqe_steps and td3bc_selection_steps must be >= 0")
+        if any(a < 0 for a in self.td3bc_alpha_grid):
+            raise ValueError(f"td3bc_alpha_grid values must be >= 0, got {self.td3bc_alpha_grid}")
+        if not 0 < self.td3bc_validation_fraction < 1:
+            raise ValueError(
+                f"td3bc_validation_fraction must be in (0, 1), got {self.td3bc_validation_fraction}"
+            )
         if self.ope_target_sigma <= 0:
             raise ValueError(f"ope_target_sigma must be > 0, got {self.ope_target_sigma}")
+
+    @property
+    def selects_td3bc_alpha(self) -> bool:
+        """Whether TD3+BC's alpha is selected on held-out training shots."""
+        return len(self.td3bc_alpha_grid) >= 2
 
     @property
     def algorithms(self) -> tuple[str, ...]:
@@ -143,13 +166,17 @@ REPORT = PoolOfflineRLConfig(
     tau=1e-3,
     cql_action_samples=10,
     td3bc_alpha=2.5,
+    td3bc_alpha_grid=(),
     fqe_steps=20_000,
     state_scaler="minmax",
     eval_every=25_000,
     adaptation_steps=100_000,
     adaptation_points=30,
 )
-"""The report's network sizes and schedule (§4, §5.2): for a machine with a GPU or days of CPU."""
+"""The report's network sizes and schedule (§4, §5.2): for a machine with a GPU or days of CPU.
+
+TD3+BC uses the paper's alpha = 2.5 without selection here (a 4-value selection would add four
+500k-step trainings); ``--set td3bc_alpha_grid=...`` turns it back on."""
 
 
 def units(config: PoolOfflineRLConfig) -> list[Unit]:
@@ -174,9 +201,9 @@ def run_unit(
     if part == "human":
         return parts.human_tables(config, study)
     if part == "agent":
-        return parts.agent_tables(config, study, str(unit["algo"]), unit_seed)
+        return parts.agent_tables(config, study, str(unit["algo"]), unit_seed, run_seed)
     if part == "adaptation":
-        return parts.adaptation_tables(config, study, str(unit["algo"]), unit_seed)
+        return parts.adaptation_tables(config, study, str(unit["algo"]), unit_seed, run_seed)
     raise ValueError(f"unknown unit part {part!r} in {unit.unit_id}")
 
 
@@ -194,6 +221,8 @@ def _quick(config: PoolOfflineRLConfig) -> PoolOfflineRLConfig:
         fqe_steps=50,
         adaptation_steps=40,
         adaptation_points=4,
+        td3bc_alpha_grid=(0.2, 2.5),
+        td3bc_selection_steps=60,
     )
 
 

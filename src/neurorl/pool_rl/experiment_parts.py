@@ -254,8 +254,31 @@ def schedule(config: Any, n_steps: int, eval_every: int) -> Schedule:
     )
 
 
-def agent_tables(config: Any, study: StudyData, algo: str, seed: int) -> dict[str, pd.DataFrame]:
-    """Train one algorithm on the unperturbed training shots; evaluate on the test shots."""
+def with_selected_alpha(
+    config: Any, study: StudyData, algo: str, run_seed: int
+) -> tuple[Any, pd.DataFrame | None]:
+    """``config`` with TD3+BC's alpha selected on held-out training shots, and the table.
+
+    Unchanged (and no table) for CQL or when the grid has fewer than two values.
+    """
+    if algo != "td3bc" or not config.selects_td3bc_alpha:
+        return config, None
+    from neurorl.pool_rl.selection import select_td3bc_alpha
+
+    chosen = select_td3bc_alpha(config, study, run_seed)
+    return dataclasses.replace(config, td3bc_alpha=chosen.alpha), chosen.table
+
+
+def agent_tables(
+    config: Any, study: StudyData, algo: str, seed: int, run_seed: int = 0
+) -> dict[str, pd.DataFrame]:
+    """Train one algorithm on the unperturbed training shots; evaluate on the test shots.
+
+    For TD3+BC, alpha is first selected on validation shots held out of the training split
+    (:mod:`neurorl.pool_rl.selection`, seeded from ``run_seed``); the agent is then trained on the
+    whole training split with it and evaluated once on the test split.
+    """
+    config, selection = with_selected_alpha(config, study, algo, run_seed)
     train_ds = select(study.dataset, "train", unperturbed=True)
     test_ds = select(study.dataset, "test", unperturbed=True)
     crit = criterion(config, study)
@@ -295,10 +318,13 @@ def agent_tables(config: Any, study: StudyData, algo: str, seed: int) -> dict[st
     rates |= {
         f"{row['estimator']}_estimate": float(row["estimate"]) for row in ope.to_dict("records")
     }
+    if algo == "td3bc":
+        rates["alpha"] = float(config.td3bc_alpha)
     summary = pd.DataFrame(
         [(algo, k, v) for k, v in rates.items()], columns=["source", "metric", "value"]
     )
-    return {
+    extra = {} if selection is None else {"td3bc_alpha_selection": selection}
+    return extra | {
         "losses": losses.assign(algo=algo),
         "training_eval": evaluations.assign(algo=algo),
         "agent_shots": shots,
@@ -416,15 +442,19 @@ def perturbed_blocks(data: OfflineDataset) -> tuple[int, ...]:
 
 
 def adaptation_tables(
-    config: Any, study: StudyData, algo: str, seed: int
+    config: Any, study: StudyData, algo: str, seed: int, run_seed: int = 0
 ) -> dict[str, pd.DataFrame]:
     """Train on the baseline blocks, continue on the rotation blocks; the agent's curve.
+
+    TD3+BC uses the alpha selected for the main experiment (same held-out selection, same run
+    seed; :func:`with_selected_alpha`).
 
     The agent is probed on the *baseline* test windows with the rotation applied to the shot
     simulator: their states carry the humans' unadapted aim, so any change of the cue-ball
     direction is the agent's own adaptation (on the rotation blocks' windows the state's cue
     direction already holds the humans' adapted aim, which a cloning policy would just copy).
     """
+    config, _ = with_selected_alpha(config, study, algo, run_seed)
     rotated = perturbed_blocks(study.dataset)
     base_train = select(study.dataset, "train", blocks=BASELINE_BLOCKS)
     rot_train = select(study.dataset, "train", blocks=rotated)
