@@ -83,9 +83,9 @@ class PoolOfflineRLConfig:
     selection, ``td3bc_alpha`` is used."""
     td3bc_validation_fraction: float = 0.2
     """Share of the training shots held out (by shot, seeded from the run seed) to select alpha."""
-    td3bc_selection_steps: int = 2000
-    """Gradient steps of each selection run on the fit part (0: ``steps``); fewer than ``steps``
-    keeps the default run within minutes on 2 cores."""
+    td3bc_selection_steps: int = 0
+    """Gradient steps of each selection run on the fit part (0: the experiment's ``steps``, the
+    default; a smaller value shortens the selection when ``steps`` is large)."""
     fqe_steps: int = 1500
     """Gradient steps of fitted Q evaluation (0: skip FQE)."""
     failure_reward: float = 0.0
