@@ -18,6 +18,7 @@ setup: $(STAMP)
 demo: setup
 	$(BIN)/neurorl reproduce lectures --quick --out results/demo/lectures
 	$(BIN)/neurorl reproduce massi2022 --quick --out results/demo/massi2022
+	$(BIN)/neurorl reproduce billiards --quick --out results/demo/billiards
 	@echo "figures: results/demo/*/*/figures/  report: results/demo/*/report.md"
 
 lint: setup
