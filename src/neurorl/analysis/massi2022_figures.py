@@ -2,19 +2,27 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from neurorl.analysis.figures import save_figure
 from neurorl.runner.results import ResultsDir
+
+__all__ = [
+    "AGENT_COLOURS",
+    "AGENT_LABELS",
+    "AGENT_ORDER",
+    "AGENT_SHORT",
+    "agents_present",
+    "run_config",
+    "save_figure",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -50,11 +58,3 @@ def run_config(results: ResultsDir) -> dict[str, Any]:
     """The experiment config saved with the run (``{}`` if absent)."""
     config: dict[str, Any] = results.config().get("config", {})
     return config
-
-
-def save_figure(fig: Figure, path: Path, dpi: int) -> Path:
-    """``tight_layout``, save ``fig`` as ``path`` at ``dpi``, close it; return ``path``."""
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path

@@ -132,10 +132,9 @@ def run_unit(
 
 def plot(results: ResultsDir) -> list[Path]:
     """RPE across trials (heat map) and at three moments: naive, learned, omission."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from neurorl.analysis.figures import save_figure
 
     table = results.table("rpe")
     cfg = results.config()["config"]
@@ -166,11 +165,7 @@ def plot(results: ResultsDir) -> list[Path]:
     axes[1].axvline(cfg["t_us"], color="k", ls=":", lw=1)
     axes[1].set(xlabel="time step in trial", ylabel="$\\delta(t)$", title="Dopamine-like RPE")
     axes[1].legend()
-    fig.tight_layout()
-    path = results.figures_dir / "conditioning_rpe.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return [path]
+    return [save_figure(fig, results.figures_dir / "conditioning_rpe.png", dpi=120)]
 
 
 def claims(results: ResultsDir) -> list[Claim]:

@@ -112,10 +112,9 @@ def run_unit(
 
 def plot(results: ResultsDir) -> list[Path]:
     """Steps per episode, mean and SEM over seeds, per algorithm and exploration."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from neurorl.analysis.figures import save_figure
 
     table = results.table("episodes")
     cfg = results.config()["config"]
@@ -140,11 +139,7 @@ def plot(results: ResultsDir) -> list[Path]:
         ax.legend()
     n_seeds = table["seed"].nunique()
     fig.suptitle(f"Lecture gridworld: learning curves over {n_seeds} seeds")
-    fig.tight_layout()
-    path = results.figures_dir / "gridworld_learning_curves.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return [path]
+    return [save_figure(fig, results.figures_dir / "gridworld_learning_curves.png", dpi=120)]
 
 
 def claims(results: ResultsDir) -> list[Claim]:

@@ -91,10 +91,9 @@ def run_unit(
 
 def plot(results: ResultsDir) -> list[Path]:
     """Values of each state across trials, with the analytic limit gamma^k."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from neurorl.analysis.figures import save_figure
 
     table = results.table("updates")
     gamma = float(results.config()["config"]["gamma"])
@@ -123,11 +122,7 @@ def plot(results: ResultsDir) -> list[Path]:
     axes[1].text(
         0.98, 0.6, text, transform=axes[1].transAxes, ha="right", fontsize=7, family="monospace"
     )
-    fig.tight_layout()
-    path = results.figures_dir / "td_chain.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return [path]
+    return [save_figure(fig, results.figures_dir / "td_chain.png", dpi=120)]
 
 
 def claims(results: ResultsDir) -> list[Claim]:
