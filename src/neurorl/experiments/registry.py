@@ -81,6 +81,7 @@ class Experiment:
 
 
 EXPERIMENTS: dict[str, Experiment] = {}
+_DISCOVERED = False
 
 
 def register(experiment: Experiment) -> Experiment:
@@ -95,9 +96,13 @@ def register(experiment: Experiment) -> Experiment:
 
 def discover() -> dict[str, Experiment]:
     """Import every module of :mod:`neurorl.experiments` so that they register themselves."""
-    package = importlib.import_module("neurorl.experiments")
-    for info in pkgutil.walk_packages(package.__path__, prefix="neurorl.experiments."):
-        importlib.import_module(info.name)
+    global _DISCOVERED
+    if not _DISCOVERED:
+        # Walk the package once per process: workers call this for every unit they run.
+        package = importlib.import_module("neurorl.experiments")
+        for info in pkgutil.walk_packages(package.__path__, prefix="neurorl.experiments."):
+            importlib.import_module(info.name)
+        _DISCOVERED = True
     return EXPERIMENTS
 
 
