@@ -41,7 +41,7 @@ class ConstantCritic(torch.nn.Module):
         self.n_critics = n_critics
         self.dummy = torch.nn.Parameter(torch.zeros(()))
 
-    def forward(self, obs, actions, members=None):
+    def forward(self, obs, actions, members=None, frozen=False):
         k = 1 if members is not None else self.n_critics
         shape = (k, *actions.shape[:-1])
         return torch.full(shape, self.value) + 0.0 * actions.sum(-1) + self.dummy

@@ -299,7 +299,7 @@ class CQL:
     def compute_actor_loss(self, batch: Batch, draws: PolicyDraws) -> CQLActorLoss:
         """SAC actor loss (step 2) and temperature loss (step 3) from the same draw."""
         action, log_prob = draws.current.actions[:, 0], draws.current.log_prob[:, 0]
-        q_policy = self.critic(batch.observations, action).min(0).values
+        q_policy = self.critic(batch.observations, action, frozen=True).min(0).values
         actor_loss = (self.temperature * log_prob - q_policy).mean()
         alpha = self.log_temperature.exp()
         temperature_loss = -(alpha * (log_prob.detach() + self.target_entropy)).mean()
@@ -326,7 +326,7 @@ class CQL:
 
         actor_loss = self.compute_actor_loss(batch, draws)
         self.actor_optimizer.zero_grad(set_to_none=True)
-        backward(actor_loss.loss, inputs=list(self.actor.parameters()))
+        backward(actor_loss.loss)
         self.actor_optimizer.step()
 
         self.temperature_optimizer.zero_grad(set_to_none=True)

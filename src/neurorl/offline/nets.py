@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import itertools
 import math
+import weakref
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import torch
 from torch import Tensor, nn
@@ -59,6 +60,16 @@ def make_mlp(
 class CriticEnsemble(nn.Module):
     r"""``K`` independent critics :math:`Q_k(s, a)`, evaluated together (module docstring).
 
+    Two evaluation paths compute the same function and gradients:
+
+    * :meth:`fused_forward` (the default in float32/float64): one
+      :class:`torch.autograd.Function` with a hand-written backward pass. Activations live in
+      buffers reused from call to call (fresh ``(K, B*M, H)`` tensors cost page faults on every
+      allocation), ReLU masks are applied in place, and weight gradients are skipped when the
+      parameters are not needed (``frozen=True``).
+    * :meth:`autograd_forward`: the same arithmetic with ordinary autograd; used under
+      ``torch.autocast`` (bfloat16) and as the tests' reference for the fused path.
+
     Args:
         obs_dim: state dimension :math:`d_s`.
         action_dim: action dimension :math:`d_a`.
@@ -93,40 +104,214 @@ class CriticEnsemble(nn.Module):
             biases.append(nn.Parameter(_uniform_(torch.empty(k, 1, b), a, generator)))
         self.weights = nn.ParameterList(weights)
         self.biases = nn.ParameterList(biases)
+        self.workspace = _Workspace()
 
-    def forward(self, obs: Tensor, actions: Tensor, members: slice | None = None) -> Tensor:
+    def forward(
+        self,
+        obs: Tensor,
+        actions: Tensor,
+        members: slice | None = None,
+        frozen: bool = False,
+    ) -> Tensor:
         """Q-values of ``M`` actions per state.
 
         Args:
             obs: ``(B, d_s)`` states.
             actions: ``(B, d_a)`` (one action per state) or ``(B, M, d_a)``.
             members: evaluate only these critics (e.g. ``slice(0, 1)`` for TD3's Q1).
+            frozen: treat the parameters as constants: gradients flow to ``obs`` and ``actions``
+                only (actor losses), and the weight gradients are not computed at all.
 
         Returns:
             ``(K, B)`` for 2-D ``actions``, else ``(K, B, M)``.
         """
-        sel = members if members is not None else slice(None)
         single = actions.dim() == 2
         acts = actions.unsqueeze(1) if single else actions
-        batch, n_actions, _ = acts.shape
-        state_part = torch.baddbmm(
-            self.b_in[sel],
-            obs.unsqueeze(0).expand(self.w_state[sel].shape[0], -1, -1),
-            self.w_state[sel],
-        )  # (K, B, H): once per state, shared by its M actions
-        action_part = torch.matmul(acts.reshape(batch * n_actions, -1), self.w_action[sel])
-        k = action_part.shape[0]
-        hidden = torch.add(action_part.view(k, batch, n_actions, -1), state_part.unsqueeze(2))
-        # in-place ReLU on fresh (non-view) tensors: for CQL these (K, B*M, H) blocks are the
-        # largest tensors of the update, and each extra allocation of that size costs page faults
-        h = hidden.relu_().view(k, batch * n_actions, -1)
-        n_layers = len(self.weights)
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            h = torch.baddbmm(b[sel], h, w[sel])
-            if i < n_layers - 1:
-                h = h.relu_()
-        q = h.view(k, batch, n_actions)
+        params = self.member_parameters(members)
+        if frozen:
+            params = [p.detach() for p in params]
+        if torch.is_autocast_enabled("cpu") or obs.device.type != "cpu":
+            q = _critic_autograd(obs, acts, params)
+        else:
+            q = _FusedCritic.apply(obs, acts, self.workspace, *params)  # type: ignore[no-untyped-call]
         return q[..., 0] if single else q
+
+    def autograd_forward(
+        self, obs: Tensor, actions: Tensor, members: slice | None = None, frozen: bool = False
+    ) -> Tensor:
+        """:meth:`forward` through ordinary autograd (the reference for the fused path)."""
+        single = actions.dim() == 2
+        params = self.member_parameters(members)
+        if frozen:
+            params = [p.detach() for p in params]
+        q = _critic_autograd(obs, actions.unsqueeze(1) if single else actions, params)
+        return q[..., 0] if single else q
+
+    def member_parameters(self, members: slice | None = None) -> list[Tensor]:
+        """``[w_state, w_action, b_in, W_1, b_1, ..., W_out, b_out]`` of the selected critics."""
+        params: list[Tensor] = [self.w_state, self.w_action, self.b_in]
+        for w, b in zip(self.weights, self.biases, strict=True):
+            params += [w, b]
+        if members is None:
+            return params  # not sliced: a full slice would cost a zero-filled gradient copy each
+        return [p[members] for p in params]
+
+
+def _critic_autograd(obs: Tensor, acts: Tensor, params: Sequence[Tensor]) -> Tensor:
+    """``(K, B, M)`` Q-values with ordinary autograd (``acts`` is ``(B, M, d_a)``)."""
+    w_state, w_action, b_in, *layers = params
+    k = w_state.shape[0]
+    batch, n_actions, _ = acts.shape
+    state_part = torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state)
+    action_part = torch.matmul(acts.reshape(batch * n_actions, -1), w_action)
+    hidden = action_part.view(k, batch, n_actions, -1) + state_part.unsqueeze(2)
+    h = hidden.relu().view(k, batch * n_actions, -1)
+    n_layers = len(layers) // 2
+    for i in range(n_layers):
+        h = torch.baddbmm(layers[2 * i + 1], h, layers[2 * i])
+        if i < n_layers - 1:
+            h = h.relu()
+    return h.view(k, batch, n_actions)
+
+
+class _Workspace:
+    """Activation buffers of the fused critic, reused across calls.
+
+    A buffer set is leased to one forward pass and returns to the pool when the autograd graph
+    holding the lease is freed (after its backward pass, or when the loss is dropped). A second
+    forward of the same shape before that gets new buffers, so leases never alias. Only the
+    ``max_shapes`` most recent shapes are pooled, so evaluating many batch sizes does not hoard
+    memory.
+    """
+
+    def __init__(self, max_shapes: int = 4) -> None:
+        self.max_shapes = max_shapes
+        self.free: dict[tuple[Any, ...], list[list[Tensor]]] = {}
+
+    def lease(self, shapes: Sequence[tuple[int, ...]], dtype: torch.dtype) -> _Lease:
+        key = (tuple(shapes), dtype)
+        pool = self.free.pop(key, [])
+        self.free[key] = pool  # most recently used last
+        while len(self.free) > self.max_shapes:
+            del self.free[next(iter(self.free))]
+        buffers = pool.pop() if pool else [torch.empty(s, dtype=dtype) for s in shapes]
+        return _Lease(buffers, pool)
+
+
+class _Lease:
+    """Buffers held by one forward pass; handed back to their pool when this object dies."""
+
+    def __init__(self, buffers: list[Tensor], pool: list[list[Tensor]]) -> None:
+        self.buffers = buffers
+        self.consumed = False
+        weakref.finalize(self, pool.append, buffers)
+
+
+class _FusedCritic(torch.autograd.Function):
+    r"""Forward and backward of the critic ensemble by hand (see :class:`CriticEnsemble`).
+
+    Forward, with :math:`R = BM` rows: :math:`h_1 = \mathrm{relu}(s W_s + b + a W_a)`,
+    :math:`h_{j+1} = \mathrm{relu}(h_j W_j + b_j)`, :math:`q = h_L w + b`. Backward: with
+    :math:`G_L = (\partial q\, w^\top) \odot [h_L > 0]` and
+    :math:`G_j = (G_{j+1} W_j^\top) \odot [h_j > 0]`, :math:`\partial W_j = h_j^\top G_{j+1}`,
+    :math:`\partial b_j = \sum_r G_{j+1}`, :math:`\partial W_a = a^\top G_1`,
+    :math:`\partial W_s = s^\top \sum_m G_1`, :math:`\partial a = \sum_k G_1 W_a^\top`. Each
+    :math:`G_j` is written into a buffer whose activations are no longer needed (one spare
+    buffer holds :math:`G_L`), and the ReLU masks are applied in place.
+    """
+
+    @staticmethod
+    def forward(
+        ctx: Any, obs: Tensor, acts: Tensor, workspace: _Workspace, *params: Tensor
+    ) -> Tensor:
+        w_state, w_action, b_in, *layers = params
+        k, batch, n_actions = w_state.shape[0], acts.shape[0], acts.shape[1]
+        rows = batch * n_actions
+        widths = _widths(params)
+        lease = workspace.lease([(k * rows * max(widths),)] * (len(widths) + 1), w_state.dtype)
+        hidden = [_block(flat, k, rows, w) for flat, w in zip(lease.buffers, widths, strict=False)]
+        flat_acts = acts.reshape(1, rows, -1).expand(k, -1, -1)
+        h = hidden[0]
+        if n_actions == 1:
+            torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state, out=h)
+        else:  # the state part once per state, broadcast over its M actions
+            state_part = torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state)
+            h.view(k, batch, n_actions, -1).copy_(state_part.unsqueeze(2))
+        h.baddbmm_(flat_acts, w_action).relu_()
+        n_layers = len(layers) // 2
+        for i in range(n_layers - 1):
+            h = torch.baddbmm(layers[2 * i + 1], h, layers[2 * i], out=hidden[i + 1]).relu_()
+        q = torch.baddbmm(layers[-1], h, layers[-2])  # (K, R, 1), a fresh tensor
+        ctx.save_for_backward(obs, acts, *params)
+        ctx.lease = lease
+        return q.view(k, batch, n_actions)
+
+    @staticmethod
+    @torch.autograd.function.once_differentiable
+    def backward(ctx: Any, grad_q: Tensor) -> tuple[Tensor | None, ...]:
+        obs, acts, *params = ctx.saved_tensors
+        lease: _Lease = ctx.lease
+        if lease.consumed:
+            raise RuntimeError(
+                "the fused critic's backward pass overwrites its activations and runs once; "
+                "retain_graph=True is not supported (use CriticEnsemble.autograd_forward)"
+            )
+        lease.consumed = True
+        needs, param_needs = ctx.needs_input_grad, ctx.needs_input_grad[3:]
+        w_state, w_action, _, *layers = params
+        k, batch, n_actions = w_state.shape[0], acts.shape[0], acts.shape[1]
+        rows = batch * n_actions
+        widths = _widths(params)
+        *buffers, spare = lease.buffers
+        hidden = [_block(flat, k, rows, w) for flat, w in zip(buffers, widths, strict=True)]
+        grads: list[Tensor | None] = [None] * len(params)
+        grad_q = grad_q.reshape(k, rows, 1)
+        if param_needs[-2]:
+            grads[-2] = torch.bmm(hidden[-1].transpose(1, 2), grad_q)
+        if param_needs[-1]:
+            grads[-1] = grad_q.sum(1, keepdim=True)
+        # G_L = (dq w^T) * [h_L > 0] in the spare buffer; then h_L's buffer is free
+        grad_flat, free = spare, buffers[-1]
+        grad_h = _block(grad_flat, k, rows, widths[-1])
+        torch.bmm(grad_q, layers[-2].transpose(1, 2), out=grad_h)
+        torch.ops.aten.threshold_backward.grad_input(grad_h, hidden[-1], 0, grad_input=grad_h)
+        for i in reversed(range(len(layers) // 2 - 1)):
+            h_in = hidden[i]
+            if param_needs[3 + 2 * i]:
+                grads[3 + 2 * i] = torch.bmm(h_in.transpose(1, 2), grad_h)
+            if param_needs[4 + 2 * i]:
+                grads[4 + 2 * i] = grad_h.sum(1, keepdim=True)
+            back = _block(free, k, rows, widths[i])
+            torch.bmm(grad_h, layers[2 * i].transpose(1, 2), out=back)
+            torch.ops.aten.threshold_backward.grad_input(back, h_in, 0, grad_input=back)
+            grad_flat, free, grad_h = free, grad_flat, back
+        if param_needs[1]:
+            flat_acts = acts.reshape(1, rows, -1).expand(k, -1, -1)
+            grads[1] = torch.bmm(flat_acts.transpose(1, 2), grad_h)
+        grad_obs = grad_acts = None
+        if param_needs[0] or param_needs[2] or needs[0]:
+            per_state = (
+                grad_h if n_actions == 1 else grad_h.view(k, batch, n_actions, -1).sum(2)
+            )  # (K, B, H)
+            if param_needs[0]:
+                grads[0] = torch.bmm(obs.unsqueeze(0).expand(k, -1, -1).transpose(1, 2), per_state)
+            if param_needs[2]:
+                grads[2] = per_state.sum(1, keepdim=True)
+            if needs[0]:
+                grad_obs = torch.bmm(per_state, w_state.transpose(1, 2)).sum(0)
+        if needs[1]:
+            grad_acts = torch.bmm(grad_h, w_action.transpose(1, 2)).sum(0).view(acts.shape)
+        return (grad_obs, grad_acts, None, *grads)
+
+
+def _widths(params: Sequence[Tensor]) -> list[int]:
+    """Hidden widths of a critic from its parameter list (see ``member_parameters``)."""
+    return [params[0].shape[2], *(w.shape[2] for w in params[3:-2:2])]
+
+
+def _block(flat: Tensor, k: int, rows: int, width: int) -> Tensor:
+    """A ``(k, rows, width)`` view of the front of a flat buffer."""
+    return flat[: k * rows * width].view(k, rows, width)
 
 
 class DeterministicActor(nn.Module):

@@ -166,7 +166,7 @@ class TD3BC:
     def compute_actor_loss(self, batch: Batch) -> TD3BCActorLoss:
         """Report Eq. 3.18 / Listing 4.2: ``-lambda Q1(s, pi(s)) + (pi(s) - a)^2``."""
         pi = self.actor(batch.observations)
-        q1 = self.critic(batch.observations, pi, members=slice(0, 1))[0]
+        q1 = self.critic(batch.observations, pi, members=slice(0, 1), frozen=True)[0]
         lambda_ = self.config.alpha / q1.abs().mean().detach()
         bc_loss = F.mse_loss(pi, batch.actions)
         return TD3BCActorLoss(-lambda_ * q1.mean() + bc_loss, lambda_, bc_loss, q1.mean())
@@ -187,8 +187,8 @@ class TD3BC:
         if self.n_updates % self.config.policy_freq == 0:
             actor_loss = self.compute_actor_loss(batch)
             self.actor_optimizer.zero_grad(set_to_none=True)
-            # only the actor's gradients are needed: the critic's weight gradients are skipped
-            backward(actor_loss.loss, inputs=list(self.actor.parameters()))
+            # the critic is frozen in the actor loss: its weight gradients are never computed
+            backward(actor_loss.loss)
             self.actor_optimizer.step()
             soft_update(self.critic_target, self.critic, self.config.tau)
             soft_update(self.actor_target, self.actor, self.config.tau)
