@@ -25,6 +25,8 @@ import torch
 from torch import Tensor, nn
 from torch.nn import functional as F
 
+from neurorl.offline import kernels
+
 LOG_STD_MIN = -20.0
 """Lower clamp of the SAC actor's log standard deviation (BY571, report App. A.4)."""
 LOG_STD_MAX = 2.0
@@ -215,9 +217,13 @@ class _FusedCritic(torch.autograd.Function):
     :math:`G_L = (\partial q\, w^\top) \odot [h_L > 0]` and
     :math:`G_j = (G_{j+1} W_j^\top) \odot [h_j > 0]`, :math:`\partial W_j = h_j^\top G_{j+1}`,
     :math:`\partial b_j = \sum_r G_{j+1}`, :math:`\partial W_a = a^\top G_1`,
-    :math:`\partial W_s = s^\top \sum_m G_1`, :math:`\partial a = \sum_k G_1 W_a^\top`. Each
-    :math:`G_j` is written into a buffer whose activations are no longer needed (one spare
-    buffer holds :math:`G_L`), and the ReLU masks are applied in place.
+    :math:`\partial W_s = s^\top \sum_m G_1`, :math:`\partial a = \sum_k G_1 W_a^\top`.
+
+    The matrix products :math:`h_j W_j`, :math:`h_j^\top G_{j+1}` and :math:`G_{j+1} W_j^\top`
+    are PyTorch's; the steps between them run in the one-pass kernels of
+    :mod:`neurorl.offline.kernels`. Each :math:`G_j` is written into a buffer whose activations
+    are no longer needed (one spare buffer holds :math:`G_L`), so the backward pass allocates
+    only the weight gradients.
     """
 
     @staticmethod
@@ -230,18 +236,21 @@ class _FusedCritic(torch.autograd.Function):
         widths = _widths(params)
         lease = workspace.lease([(k * rows * max(widths),)] * (len(widths) + 1), w_state.dtype)
         hidden = [_block(flat, k, rows, w) for flat, w in zip(lease.buffers, widths, strict=False)]
-        flat_acts = acts.reshape(1, rows, -1).expand(k, -1, -1)
-        h = hidden[0]
-        if n_actions == 1:
-            torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state, out=h)
-        else:  # the state part once per state, broadcast over its M actions
-            state_part = torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state)
-            h.view(k, batch, n_actions, -1).copy_(state_part.unsqueeze(2))
-        h.baddbmm_(flat_acts, w_action).relu_()
-        n_layers = len(layers) // 2
-        for i in range(n_layers - 1):
-            h = torch.baddbmm(layers[2 * i + 1], h, layers[2 * i], out=hidden[i + 1]).relu_()
-        q = torch.baddbmm(layers[-1], h, layers[-2])  # (K, R, 1), a fresh tensor
+        state_part = torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state)
+        kernels.first_layer(_np(state_part), _np(acts), _np(w_action), _np(hidden[0]))
+        w_out, b_out = layers[-2], layers[-1]
+        q = torch.empty((k, rows), dtype=w_state.dtype)
+        for j in range(1, len(widths)):  # h_{j+1} = relu(h_j W_j + b_j)
+            weight, bias = layers[2 * j - 2], layers[2 * j - 1]
+            torch.bmm(hidden[j - 1], weight, out=hidden[j])
+            if j < len(widths) - 1:
+                kernels.bias_relu(_np(hidden[j]), _np(bias[:, 0]))
+            else:  # the last hidden layer and the output head in one pass
+                kernels.bias_relu_head(
+                    _np(hidden[j]), _np(bias[:, 0]), _np(w_out[..., 0]), _np(b_out[:, 0, 0]), _np(q)
+                )
+        if len(widths) == 1:
+            q = torch.baddbmm(b_out, hidden[0], w_out)[..., 0]
         ctx.save_for_backward(obs, acts, *params)
         ctx.lease = lease
         return q.view(k, batch, n_actions)
@@ -258,50 +267,76 @@ class _FusedCritic(torch.autograd.Function):
             )
         lease.consumed = True
         needs, param_needs = ctx.needs_input_grad, ctx.needs_input_grad[3:]
-        w_state, w_action, _, *layers = params
+        w_state, w_action = params[0], params[1]
+        w_out = params[-2]
         k, batch, n_actions = w_state.shape[0], acts.shape[0], acts.shape[1]
-        rows = batch * n_actions
+        rows, dtype = batch * n_actions, w_state.dtype
         widths = _widths(params)
+        n_hidden = len(widths)
         *buffers, spare = lease.buffers
         hidden = [_block(flat, k, rows, w) for flat, w in zip(buffers, widths, strict=True)]
         grads: list[Tensor | None] = [None] * len(params)
-        grad_q = grad_q.reshape(k, rows, 1)
-        if param_needs[-2]:
-            grads[-2] = torch.bmm(hidden[-1].transpose(1, 2), grad_q)
-        if param_needs[-1]:
-            grads[-1] = grad_q.sum(1, keepdim=True)
-        # G_L = (dq w^T) * [h_L > 0] in the spare buffer; then h_L's buffer is free
+        grad_q = grad_q.reshape(k, rows).contiguous()
+        # output head and last ReLU: G_L, dw_out and the last hidden bias gradient, one pass
         grad_flat, free = spare, buffers[-1]
         grad_h = _block(grad_flat, k, rows, widths[-1])
-        torch.bmm(grad_q, layers[-2].transpose(1, 2), out=grad_h)
-        torch.ops.aten.threshold_backward.grad_input(grad_h, hidden[-1], 0, grad_input=grad_h)
-        for i in reversed(range(len(layers) // 2 - 1)):
-            h_in = hidden[i]
-            if param_needs[3 + 2 * i]:
-                grads[3 + 2 * i] = torch.bmm(h_in.transpose(1, 2), grad_h)
-            if param_needs[4 + 2 * i]:
-                grads[4 + 2 * i] = grad_h.sum(1, keepdim=True)
-            back = _block(free, k, rows, widths[i])
-            torch.bmm(grad_h, layers[2 * i].transpose(1, 2), out=back)
-            torch.ops.aten.threshold_backward.grad_input(back, h_in, 0, grad_input=back)
+        grad_w_out = torch.empty((k, widths[-1]), dtype=dtype)
+        grad_bias = torch.empty((k, widths[-1]), dtype=dtype)
+        kernels.head_backward(
+            _np(hidden[-1]),
+            _np(grad_q),
+            _np(w_out[..., 0]),
+            _np(grad_h),
+            _np(grad_w_out),
+            _np(grad_bias),
+        )
+        grads[-2], grads[-1] = grad_w_out.unsqueeze(2), grad_q.sum(1).view(k, 1, 1)
+        grads[_bias_index(n_hidden)] = grad_bias.unsqueeze(1)
+        per_state = torch.empty((k, batch, widths[0]), dtype=dtype)
+        grad_w_action = torch.empty_like(w_action)
+        if n_hidden == 1:  # G_1 is already masked by the head kernel
+            kernels.first_layer_backward(
+                _np(grad_h), _np(hidden[0]), _np(acts), False, _np(per_state), _np(grad_w_action)
+            )
+        for j in reversed(range(1, n_hidden)):  # from G_{j+1} to G_j
+            weight = params[2 * j + 1]
+            if param_needs[2 * j + 1]:
+                grads[2 * j + 1] = torch.bmm(hidden[j - 1].transpose(1, 2), grad_h)
+            back = _block(free, k, rows, widths[j - 1])
+            torch.bmm(grad_h, weight.transpose(1, 2), out=back)
+            if j > 1:
+                bias_grad = torch.empty((k, widths[j - 1]), dtype=dtype)
+                kernels.mask_backward(_np(back), _np(hidden[j - 1]), _np(bias_grad))
+                grads[_bias_index(j)] = bias_grad.unsqueeze(1)
+            else:
+                kernels.first_layer_backward(
+                    _np(back), _np(hidden[0]), _np(acts), True, _np(per_state), _np(grad_w_action)
+                )
             grad_flat, free, grad_h = free, grad_flat, back
-        if param_needs[1]:
-            flat_acts = acts.reshape(1, rows, -1).expand(k, -1, -1)
-            grads[1] = torch.bmm(flat_acts.transpose(1, 2), grad_h)
-        grad_obs = grad_acts = None
-        if param_needs[0] or param_needs[2] or needs[0]:
-            per_state = (
-                grad_h if n_actions == 1 else grad_h.view(k, batch, n_actions, -1).sum(2)
-            )  # (K, B, H)
-            if param_needs[0]:
-                grads[0] = torch.bmm(obs.unsqueeze(0).expand(k, -1, -1).transpose(1, 2), per_state)
-            if param_needs[2]:
-                grads[2] = per_state.sum(1, keepdim=True)
-            if needs[0]:
-                grad_obs = torch.bmm(per_state, w_state.transpose(1, 2)).sum(0)
+        grads[1] = grad_w_action
+        grads[2] = per_state.sum(1, keepdim=True)
+        if param_needs[0]:
+            grads[0] = torch.bmm(obs.unsqueeze(0).expand(k, -1, -1).transpose(1, 2), per_state)
+        grad_obs = torch.bmm(per_state, w_state.transpose(1, 2)).sum(0) if needs[0] else None
+        grad_acts = None
         if needs[1]:
             grad_acts = torch.bmm(grad_h, w_action.transpose(1, 2)).sum(0).view(acts.shape)
-        return (grad_obs, grad_acts, None, *grads)
+        return (
+            grad_obs,
+            grad_acts,
+            None,
+            *(g if need else None for g, need in zip(grads, param_needs, strict=True)),
+        )
+
+
+def _np(tensor: Tensor) -> Any:
+    """Zero-copy numpy view of a CPU tensor for the compiled kernels."""
+    return tensor.detach().numpy()
+
+
+def _bias_index(layer: int) -> int:
+    """Position in ``member_parameters`` of the bias that produces hidden layer ``layer`` (1-based)."""
+    return 2 if layer == 1 else 2 * layer
 
 
 def _widths(params: Sequence[Tensor]) -> list[int]:
