@@ -60,11 +60,10 @@ def test_buffers_are_reused_after_backward():
     critic = CriticEnsemble(3, 2, (8,), 2, gen)
     obs, acts = torch.randn(4, 3), torch.randn(4, 5, 2)
     critic(obs, acts).sum().backward()
-    pooled = [id(b) for pool in critic.workspace.free.values() for lease in pool for b in lease]
-    assert pooled  # the graph is gone, so its buffers are back in the pool
+    pooled = [id(s) for pool in critic.workspace.free.values() for s in pool]
+    assert len(pooled) == 1  # the graph is gone, so its buffers are back in the pool
     critic(obs, acts).sum().backward()
-    again = [id(b) for pool in critic.workspace.free.values() for lease in pool for b in lease]
-    assert again == pooled
+    assert [id(s) for pool in critic.workspace.free.values() for s in pool] == pooled
 
 
 def test_second_backward_through_the_fused_pass_is_refused():

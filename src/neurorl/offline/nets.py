@@ -107,6 +107,14 @@ class CriticEnsemble(nn.Module):
         self.weights = nn.ParameterList(weights)
         self.biases = nn.ParameterList(biases)
         self.workspace = _Workspace()
+        # the layer order of the fused pass, built once (iterating a ParameterList is slow);
+        # parameters keep their identity under load_state_dict and dtype/device moves
+        self._parameter_order: tuple[nn.Parameter, ...] = (
+            self.w_state,
+            self.w_action,
+            self.b_in,
+            *itertools.chain.from_iterable(zip(self.weights, self.biases, strict=True)),
+        )
 
     def forward(
         self,
@@ -134,6 +142,10 @@ class CriticEnsemble(nn.Module):
             params = [p.detach() for p in params]
         if torch.is_autocast_enabled("cpu") or obs.device.type != "cpu":
             q = _critic_autograd(obs, acts, params)
+        elif not torch.is_grad_enabled() or not (
+            obs.requires_grad or acts.requires_grad or any(p.requires_grad for p in params)
+        ):  # nothing to differentiate: skip the autograd node (the lease ends right here)
+            q = _fused_forward(obs, acts, self.workspace, params)[0]
         else:
             q = _FusedCritic.apply(obs, acts, self.workspace, *params)  # type: ignore[no-untyped-call]
         return q[..., 0] if single else q
@@ -151,11 +163,9 @@ class CriticEnsemble(nn.Module):
 
     def member_parameters(self, members: slice | None = None) -> list[Tensor]:
         """``[w_state, w_action, b_in, W_1, b_1, ..., W_out, b_out]`` of the selected critics."""
-        params: list[Tensor] = [self.w_state, self.w_action, self.b_in]
-        for w, b in zip(self.weights, self.biases, strict=True):
-            params += [w, b]
+        params = self._parameter_order
         if members is None:
-            return params  # not sliced: a full slice would cost a zero-filled gradient copy each
+            return list(params)  # not sliced: a full slice costs a zero-filled gradient copy
         return [p[members] for p in params]
 
 
@@ -188,22 +198,45 @@ class _Workspace:
 
     def __init__(self, max_shapes: int = 4) -> None:
         self.max_shapes = max_shapes
-        self.free: dict[tuple[Any, ...], list[list[Tensor]]] = {}
+        self.free: dict[tuple[Any, ...], list[_BufferSet]] = {}
 
-    def lease(self, shapes: Sequence[tuple[int, ...]], dtype: torch.dtype) -> _Lease:
-        key = (tuple(shapes), dtype)
+    def lease(self, n_critics: int, rows: int, widths: Sequence[int], dtype: torch.dtype) -> _Lease:
+        key = (n_critics, rows, tuple(widths), dtype)
         pool = self.free.pop(key, [])
         self.free[key] = pool  # most recently used last
         while len(self.free) > self.max_shapes:
             del self.free[next(iter(self.free))]
-        buffers = pool.pop() if pool else [torch.empty(s, dtype=dtype) for s in shapes]
+        buffers = pool.pop() if pool else _BufferSet(n_critics, rows, widths, dtype)
         return _Lease(buffers, pool)
 
 
-class _Lease:
-    """Buffers held by one forward pass; handed back to their pool when this object dies."""
+class _BufferSet:
+    """``L + 1`` flat buffers of ``K R max(H)`` values, with cached ``(K, R, H)`` views.
 
-    def __init__(self, buffers: list[Tensor], pool: list[list[Tensor]]) -> None:
+    Buffer ``j < L`` holds hidden layer ``j + 1``; the last is the spare of the backward pass.
+    Each view comes as a tensor and as a numpy array over the same memory (for the kernels).
+    """
+
+    def __init__(self, n_critics: int, rows: int, widths: Sequence[int], dtype: torch.dtype):
+        self.shape = (n_critics, rows)
+        size = n_critics * rows * max(widths)
+        self.flat = [torch.empty(size, dtype=dtype) for _ in range(len(widths) + 1)]
+        self.views: dict[tuple[int, int], tuple[Tensor, Any]] = {}
+
+    def view(self, index: int, width: int) -> tuple[Tensor, Any]:
+        """``(K, R, width)`` block at the front of flat buffer ``index`` (tensor, numpy)."""
+        cached = self.views.get((index, width))
+        if cached is None:
+            k, rows = self.shape
+            block = self.flat[index][: k * rows * width].view(k, rows, width)
+            cached = self.views[(index, width)] = (block, block.numpy())
+        return cached
+
+
+class _Lease:
+    """A buffer set held by one forward pass; handed back to its pool when this object dies."""
+
+    def __init__(self, buffers: _BufferSet, pool: list[_BufferSet]) -> None:
         self.buffers = buffers
         self.consumed = False
         weakref.finalize(self, pool.append, buffers)
@@ -230,30 +263,10 @@ class _FusedCritic(torch.autograd.Function):
     def forward(
         ctx: Any, obs: Tensor, acts: Tensor, workspace: _Workspace, *params: Tensor
     ) -> Tensor:
-        w_state, w_action, b_in, *layers = params
-        k, batch, n_actions = w_state.shape[0], acts.shape[0], acts.shape[1]
-        rows = batch * n_actions
-        widths = _widths(params)
-        lease = workspace.lease([(k * rows * max(widths),)] * (len(widths) + 1), w_state.dtype)
-        hidden = [_block(flat, k, rows, w) for flat, w in zip(lease.buffers, widths, strict=False)]
-        state_part = torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state)
-        kernels.first_layer(_np(state_part), _np(acts), _np(w_action), _np(hidden[0]))
-        w_out, b_out = layers[-2], layers[-1]
-        q = torch.empty((k, rows), dtype=w_state.dtype)
-        for j in range(1, len(widths)):  # h_{j+1} = relu(h_j W_j + b_j)
-            weight, bias = layers[2 * j - 2], layers[2 * j - 1]
-            torch.bmm(hidden[j - 1], weight, out=hidden[j])
-            if j < len(widths) - 1:
-                kernels.bias_relu(_np(hidden[j]), _np(bias[:, 0]))
-            else:  # the last hidden layer and the output head in one pass
-                kernels.bias_relu_head(
-                    _np(hidden[j]), _np(bias[:, 0]), _np(w_out[..., 0]), _np(b_out[:, 0, 0]), _np(q)
-                )
-        if len(widths) == 1:
-            q = torch.baddbmm(b_out, hidden[0], w_out)[..., 0]
+        q, lease = _fused_forward(obs, acts, workspace, params)
         ctx.save_for_backward(obs, acts, *params)
         ctx.lease = lease
-        return q.view(k, batch, n_actions)
+        return q
 
     @staticmethod
     @torch.autograd.function.once_differentiable
@@ -273,20 +286,20 @@ class _FusedCritic(torch.autograd.Function):
         rows, dtype = batch * n_actions, w_state.dtype
         widths = _widths(params)
         n_hidden = len(widths)
-        *buffers, spare = lease.buffers
-        hidden = [_block(flat, k, rows, w) for flat, w in zip(buffers, widths, strict=True)]
+        buffers = lease.buffers
+        hidden = [buffers.view(j, w) for j, w in enumerate(widths)]
         grads: list[Tensor | None] = [None] * len(params)
         grad_q = grad_q.reshape(k, rows).contiguous()
         # output head and last ReLU: G_L, dw_out and the last hidden bias gradient, one pass
-        grad_flat, free = spare, buffers[-1]
-        grad_h = _block(grad_flat, k, rows, widths[-1])
+        grad_index, free_index = n_hidden, n_hidden - 1  # G_L in the spare; h_L's buffer is free
+        grad_h = buffers.view(grad_index, widths[-1])
         grad_w_out = torch.empty((k, widths[-1]), dtype=dtype)
         grad_bias = torch.empty((k, widths[-1]), dtype=dtype)
         kernels.head_backward(
-            _np(hidden[-1]),
+            hidden[-1][1],
             _np(grad_q),
             _np(w_out[..., 0]),
-            _np(grad_h),
+            grad_h[1],
             _np(grad_w_out),
             _np(grad_bias),
         )
@@ -296,23 +309,23 @@ class _FusedCritic(torch.autograd.Function):
         grad_w_action = torch.empty_like(w_action)
         if n_hidden == 1:  # G_1 is already masked by the head kernel
             kernels.first_layer_backward(
-                _np(grad_h), _np(hidden[0]), _np(acts), False, _np(per_state), _np(grad_w_action)
+                grad_h[1], hidden[0][1], _np(acts), False, _np(per_state), _np(grad_w_action)
             )
         for j in reversed(range(1, n_hidden)):  # from G_{j+1} to G_j
             weight = params[2 * j + 1]
             if param_needs[2 * j + 1]:
-                grads[2 * j + 1] = torch.bmm(hidden[j - 1].transpose(1, 2), grad_h)
-            back = _block(free, k, rows, widths[j - 1])
-            torch.bmm(grad_h, weight.transpose(1, 2), out=back)
+                grads[2 * j + 1] = torch.bmm(hidden[j - 1][0].transpose(1, 2), grad_h[0])
+            back = buffers.view(free_index, widths[j - 1])
+            torch.bmm(grad_h[0], weight.transpose(1, 2), out=back[0])
             if j > 1:
                 bias_grad = torch.empty((k, widths[j - 1]), dtype=dtype)
-                kernels.mask_backward(_np(back), _np(hidden[j - 1]), _np(bias_grad))
+                kernels.mask_backward(back[1], hidden[j - 1][1], _np(bias_grad))
                 grads[_bias_index(j)] = bias_grad.unsqueeze(1)
             else:
                 kernels.first_layer_backward(
-                    _np(back), _np(hidden[0]), _np(acts), True, _np(per_state), _np(grad_w_action)
+                    back[1], hidden[0][1], _np(acts), True, _np(per_state), _np(grad_w_action)
                 )
-            grad_flat, free, grad_h = free, grad_flat, back
+            grad_index, free_index, grad_h = free_index, grad_index, back
         grads[1] = grad_w_action
         grads[2] = per_state.sum(1, keepdim=True)
         if param_needs[0]:
@@ -320,13 +333,41 @@ class _FusedCritic(torch.autograd.Function):
         grad_obs = torch.bmm(per_state, w_state.transpose(1, 2)).sum(0) if needs[0] else None
         grad_acts = None
         if needs[1]:
-            grad_acts = torch.bmm(grad_h, w_action.transpose(1, 2)).sum(0).view(acts.shape)
+            grad_acts = torch.bmm(grad_h[0], w_action.transpose(1, 2)).sum(0).view(acts.shape)
         return (
             grad_obs,
             grad_acts,
             None,
             *(g if need else None for g, need in zip(grads, param_needs, strict=True)),
         )
+
+
+def _fused_forward(
+    obs: Tensor, acts: Tensor, workspace: _Workspace, params: Sequence[Tensor]
+) -> tuple[Tensor, _Lease]:
+    """``(K, B, M)`` Q-values and the lease holding the activations (see :class:`_FusedCritic`)."""
+    w_state, w_action, b_in, *layers = params
+    k, batch, n_actions = w_state.shape[0], acts.shape[0], acts.shape[1]
+    rows = batch * n_actions
+    widths = _widths(params)
+    lease = workspace.lease(k, rows, widths, w_state.dtype)
+    hidden = [lease.buffers.view(j, w) for j, w in enumerate(widths)]
+    state_part = torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state)
+    kernels.first_layer(_np(state_part), _np(acts), _np(w_action), hidden[0][1])
+    w_out, b_out = layers[-2], layers[-1]
+    q = torch.empty((k, rows), dtype=w_state.dtype)
+    for j in range(1, len(widths)):  # h_{j+1} = relu(h_j W_j + b_j)
+        weight, bias = layers[2 * j - 2], layers[2 * j - 1]
+        torch.bmm(hidden[j - 1][0], weight, out=hidden[j][0])
+        if j < len(widths) - 1:
+            kernels.bias_relu(hidden[j][1], _np(bias[:, 0]))
+        else:  # the last hidden layer and the output head in one pass
+            kernels.bias_relu_head(
+                hidden[j][1], _np(bias[:, 0]), _np(w_out[..., 0]), _np(b_out[:, 0, 0]), _np(q)
+            )
+    if len(widths) == 1:
+        q = torch.baddbmm(b_out, hidden[0][0], w_out)[..., 0]
+    return q.view(k, batch, n_actions), lease
 
 
 def _np(tensor: Tensor) -> Any:
@@ -342,11 +383,6 @@ def _bias_index(layer: int) -> int:
 def _widths(params: Sequence[Tensor]) -> list[int]:
     """Hidden widths of a critic from its parameter list (see ``member_parameters``)."""
     return [params[0].shape[2], *(w.shape[2] for w in params[3:-2:2])]
-
-
-def _block(flat: Tensor, k: int, rows: int, width: int) -> Tensor:
-    """A ``(k, rows, width)`` view of the front of a flat buffer."""
-    return flat[: k * rows * width].view(k, rows, width)
 
 
 class DeterministicActor(nn.Module):
