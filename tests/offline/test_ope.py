@@ -126,6 +126,34 @@ def test_fqe_one_step_bandit():
     assert res.estimate == pytest.approx(0.5, abs=0.05)
 
 
+def test_bootstrapped_fqe_refits_cover_the_regression_error():
+    """With few, noisy rewards the start-state bootstrap is far too narrow; refits are not."""
+    rng = np.random.default_rng(1)
+    episodes = []
+    for _ in range(60):
+        a = rng.uniform(-1, 1, size=(1, 1))
+        r = a[:, 0] + rng.normal(scale=1.0, size=1)  # E[r | a] = a, noisy
+        episodes.append(Episode(rng.normal(size=(2, 1)), a, r, np.array([True]), np.array([False])))
+    data = OfflineDataset(episodes)
+
+    def sample(obs, n, gen):
+        return 0.5 + 0.1 * gen.normal(size=(len(obs), n, 1))
+
+    cfg = ope.FQEConfig(hidden=(16,), lr=3e-3, batch_size=60, steps=300, target_update_every=50)
+    states_only = ope.fitted_q_evaluation(data, sample, 0.9, cfg, seed=0, n_bootstrap=200)
+    refits = ope.fitted_q_evaluation(data, sample, 0.9, cfg, seed=0, n_refits=20)
+    assert refits.estimate == states_only.estimate  # the same full-data fit
+    width = refits.ci_high - refits.ci_low
+    assert width > 3 * (states_only.ci_high - states_only.ci_low)
+    # the regression error of a mean of 60 rewards with unit noise is about 1/sqrt(60) = 0.13
+    assert 0.2 < width < 1.5
+    assert refits.contains(0.5)
+    few = [ope.fitted_q_evaluation(data, sample, 0.9, cfg, seed=0, n_refits=2) for _ in range(2)]
+    assert (few[0].ci_low, few[0].ci_high) == (few[1].ci_low, few[1].ci_high)
+    with pytest.raises(ValueError, match="n_refits"):
+        ope.fitted_q_evaluation(data, sample, 0.9, cfg, n_refits=-1)
+
+
 @pytest.mark.slow
 def test_ope_ground_truth_on_pendulum():
     """WIS and FQE of a second Gaussian policy vs its Monte Carlo value (spec §7)."""
@@ -143,6 +171,9 @@ def test_ope_ground_truth_on_pendulum():
     cfg = ope.FQEConfig(hidden=(64, 64), lr=1e-3, batch_size=256, steps=4000)
     fqe = ope.fitted_q_evaluation(data, target.sample, gamma, cfg, seed=0)
     assert fqe.contains(truth), (fqe, truth, se)
+    refits = ope.fitted_q_evaluation(data, target.sample, gamma, cfg, seed=0, n_refits=20)
+    print(f"FQE {fqe}; bootstrapped FQE (20 refits) {refits}; truth {truth:.2f} +- {se:.2f}")
+    assert refits.contains(truth), (refits, truth, se)
     # estimated (cross-fitted, homoscedastic) behaviour density: the stated tolerance is that
     # the WIS interval still contains the truth and the estimate is within 25% of it
     # (measured: -38.3 [-48.7, -23.9] against -46.2; IS and PDIS are unusable here)

@@ -158,3 +158,35 @@ def test_cli_make_train_evaluate(tmp_path):
     assert '"wis"' in res.output and '"fqe"' in res.output
     res = runner.invoke(app, ["train", "--algo", "sac", "--dataset", str(data)])
     assert res.exit_code == 2 and "td3bc or cql" in res.output
+
+
+def test_tensorboard_scalars_match_the_csv_log(pendulum, tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    config = train_config(6, log_every=3, tensorboard=True)
+    Trainer("td3bc", pendulum, tmp_path, small_config("td3bc"), config, seed=0).train()
+    rows = list(csv.DictReader((tmp_path / "train.csv").open()))
+    events = EventAccumulator(str(tmp_path / "tensorboard"))
+    events.Reload()
+    scalars = events.Scalars("train/critic_loss")
+    assert [s.step for s in scalars] == [int(r["step"]) for r in rows] == [3, 6]
+    for scalar, row in zip(scalars, rows, strict=True):
+        assert scalar.value == pytest.approx(float(row["train/critic_loss"]), rel=1e-6)
+
+
+def test_tensorboard_without_the_package_fails_before_training(pendulum, tmp_path, monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_tensorboard(name, *args, **kwargs):
+        if name == "tensorboard" or name.startswith("tensorboard."):
+            raise ImportError(f"No module named {name!r}")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_tensorboard)
+    with pytest.raises(ImportError, match="needs the tensorboard package"):
+        Trainer(
+            "td3bc", pendulum, tmp_path, small_config("td3bc"), train_config(2, tensorboard=True)
+        )
+    assert not (tmp_path / "train.csv").exists()

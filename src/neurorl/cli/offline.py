@@ -102,6 +102,10 @@ def evaluate(
     gamma: Annotated[float, typer.Option(help="discount factor")] = 0.99,
     sigma: Annotated[float, typer.Option(help="surrogate std of a deterministic policy")] = 0.1,
     fqe_steps: Annotated[int, typer.Option(help="FQE gradient steps (0: skip FQE)")] = 5000,
+    fqe_refits: Annotated[
+        int,
+        typer.Option(help="bootstrapped-FQE refits for the FQE interval (0: start states only)"),
+    ] = 0,
     rollouts: Annotated[int, typer.Option(help="env rollouts when the dataset names an env")] = 0,
     seed: Annotated[int, typer.Option(help="seed")] = 0,
     out: Annotated[Path | None, typer.Option(help="write the results as JSON here")] = None,
@@ -133,7 +137,12 @@ def evaluate(
     }
     if fqe_steps:
         fqe = ope.fitted_q_evaluation(
-            data, target.sample, gamma, ope.FQEConfig(steps=fqe_steps), seed=seed
+            data,
+            target.sample,
+            gamma,
+            ope.FQEConfig(steps=fqe_steps),
+            seed=seed,
+            n_refits=fqe_refits,
         )
         report["fqe"] = dataclasses.asdict(fqe)
     if rollouts and data.env_id is not None:

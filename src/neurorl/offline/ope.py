@@ -389,24 +389,10 @@ def _fqe_inputs(
     }
 
 
-def fitted_q_evaluation(
-    dataset: OfflineDataset,
-    sample: Sampler,
-    gamma: float,
-    config: FQEConfig | None = None,
-    seed: int = 0,
-    n_bootstrap: int = 1000,
-    level: float = 0.95,
-) -> OPEResult:
-    r"""FQE estimate of the policy with sampler ``sample`` (module docstring).
-
-    The confidence interval bootstraps the initial-state values :math:`\hat V(s_0^{(i)})` of
-    the fitted Q; it reflects the spread of start states, not the regression error.
-    """
-    config = config or FQEConfig()
-    rng = np.random.default_rng(seed)
-    data = _fqe_inputs(dataset, sample, config, rng)
-    gen = torch.Generator().manual_seed(seed)
+def _fit_fqe(
+    data: dict[str, torch.Tensor], gamma: float, config: FQEConfig, gen: torch.Generator
+) -> NDArray[np.float64]:
+    """Fit Q^pi by FQE; returns the start-state values V(s_0^{(i)}) of the fitted Q."""
     q = CriticEnsemble(data["s"].shape[1], data["a"].shape[1], config.hidden, 1, gen)
     q_target = CriticEnsemble(data["s"].shape[1], data["a"].shape[1], config.hidden, 1, gen)
     q_target.load_state_dict(q.state_dict())
@@ -425,7 +411,50 @@ def fitted_q_evaluation(
         loss.backward()
         optimizer.step()
     with torch.no_grad():
-        v0 = q(data["s0"], data["a0"])[0].mean(-1).double().numpy()
-    boot = v0[rng.integers(0, len(v0), size=(n_bootstrap, len(v0)))].mean(-1)
+        values: NDArray[np.float64] = q(data["s0"], data["a0"])[0].mean(-1).double().numpy()
+    return values
+
+
+def fitted_q_evaluation(
+    dataset: OfflineDataset,
+    sample: Sampler,
+    gamma: float,
+    config: FQEConfig | None = None,
+    seed: int = 0,
+    n_bootstrap: int = 1000,
+    level: float = 0.95,
+    n_refits: int = 0,
+) -> OPEResult:
+    r"""FQE estimate of the policy with sampler ``sample`` (module docstring).
+
+    The point estimate is the mean of :math:`\hat V(s_0^{(i)})` under the Q fitted on all
+    episodes. The confidence interval depends on ``n_refits``:
+
+    * ``0`` (default, cheap): bootstrap of the start-state values of that one fit. It reflects
+      the spread of start states only, not the regression error of the fit, so it is too
+      narrow when Q is poorly determined.
+    * ``B > 0``: bootstrapped FQE (Hao et al. 2021, "Bootstrapping fitted Q-evaluation for
+      off-policy inference", ICML): FQE is refitted ``B`` times on episodes resampled with
+      replacement (each with its own normalisation, action bank and initialisation), and the
+      interval is the percentile interval of the ``B`` estimates. This covers the regression
+      error too, at ``B`` times the cost (use ``B`` of 20 to 200).
+    """
+    if n_refits < 0:
+        raise ValueError(f"n_refits must be >= 0, got {n_refits}")
+    config = config or FQEConfig()
+    rng = np.random.default_rng(seed)
+    data = _fqe_inputs(dataset, sample, config, rng)
+    v0 = _fit_fqe(data, gamma, config, torch.Generator().manual_seed(seed))
+    if n_refits == 0:
+        boot = v0[rng.integers(0, len(v0), size=(n_bootstrap, len(v0)))].mean(-1)
+    else:
+        refit_seeds = np.random.SeedSequence([seed, 1]).generate_state(n_refits)
+        boot = np.empty(n_refits)
+        for b, refit_seed in enumerate(refit_seeds):
+            refit_rng = np.random.default_rng(refit_seed)
+            resample = dataset.subset(refit_rng.integers(0, len(dataset), size=len(dataset)))
+            refit_data = _fqe_inputs(resample, sample, config, refit_rng)
+            gen = torch.Generator().manual_seed(int(refit_seed))
+            boot[b] = _fit_fqe(refit_data, gamma, config, gen).mean()
     low, high = bootstrap_interval(boot, level)
     return OPEResult(float(v0.mean()), low, high, float(len(v0)), 1.0 / len(v0), len(v0))

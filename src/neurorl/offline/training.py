@@ -98,6 +98,16 @@ def config_from_dict(algo: Algo, data: Mapping[str, Any]) -> TD3BCConfig | CQLCo
     return kind(**values)
 
 
+def _require_tensorboard() -> None:
+    try:
+        import tensorboard  # type: ignore[import-untyped,unused-ignore]  # noqa: F401
+    except ImportError as error:
+        raise ImportError(
+            "TrainConfig(tensorboard=True) / --tensorboard needs the tensorboard package "
+            "(part of the 'deep' extra: pip install 'neurorl[deep]', or pip install tensorboard)"
+        ) from error
+
+
 def _seeds(seed: int) -> tuple[int, int, int, int]:
     streams = np.random.SeedSequence(seed).spawn(4)
     a, b, c, d = (int(s.generate_state(1)[0]) for s in streams)
@@ -119,6 +129,8 @@ class Trainer:
         self.algo, self.dataset, self.seed = algo, dataset, seed
         self.out = Path(out_dir)
         self.train_config = train_config or TrainConfig()
+        if self.train_config.tensorboard:
+            _require_tensorboard()  # fail now, not at the first log line after training started
         split_seed, agent_seed, sampler_seed, self.eval_seed = _seeds(seed)
         train_idx, test_idx = dataset.split_indices(
             self.train_config.test_fraction, np.random.default_rng(split_seed)
