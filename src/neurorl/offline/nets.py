@@ -469,8 +469,10 @@ def squash(mean: Tensor, log_std: Tensor, noise: Tensor) -> PolicySample:
 @torch.no_grad()
 def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
     r"""Polyak averaging :math:`\theta' \leftarrow \tau\theta + (1-\tau)\theta'` (the only copy)."""
-    for t, s in zip(target.parameters(), source.parameters(), strict=True):
-        t.lerp_(s, tau)
+    targets, sources = list(target.parameters()), list(source.parameters())
+    if len(targets) != len(sources):
+        raise ValueError(f"target has {len(targets)} parameters, source {len(sources)}")
+    torch._foreach_lerp_(targets, sources, tau)  # one call for all tensors
 
 
 def backward(loss: Tensor, inputs: Sequence[Tensor] | None = None) -> None:
