@@ -305,12 +305,6 @@ class _FusedCritic(torch.autograd.Function):
         )
         grads[-2], grads[-1] = grad_w_out.unsqueeze(2), grad_q.sum(1).view(k, 1, 1)
         grads[_bias_index(n_hidden)] = grad_bias.unsqueeze(1)
-        per_state = torch.empty((k, batch, widths[0]), dtype=dtype)
-        grad_w_action = torch.empty_like(w_action)
-        if n_hidden == 1:  # G_1 is already masked by the head kernel
-            kernels.first_layer_backward(
-                grad_h[1], hidden[0][1], _np(acts), False, _np(per_state), _np(grad_w_action)
-            )
         for j in reversed(range(1, n_hidden)):  # from G_{j+1} to G_j
             weight = params[2 * j + 1]
             if param_needs[2 * j + 1]:
@@ -321,25 +315,58 @@ class _FusedCritic(torch.autograd.Function):
                 bias_grad = torch.empty((k, widths[j - 1]), dtype=dtype)
                 kernels.mask_backward(back[1], hidden[j - 1][1], _np(bias_grad))
                 grads[_bias_index(j)] = bias_grad.unsqueeze(1)
-            else:
-                kernels.first_layer_backward(
-                    back[1], hidden[0][1], _np(acts), True, _np(per_state), _np(grad_w_action)
-                )
             grad_index, free_index, grad_h = free_index, grad_index, back
-        grads[1] = grad_w_action
-        grads[2] = per_state.sum(1, keepdim=True)
-        if param_needs[0]:
-            grads[0] = torch.bmm(obs.unsqueeze(0).expand(k, -1, -1).transpose(1, 2), per_state)
-        grad_obs = torch.bmm(per_state, w_state.transpose(1, 2)).sum(0) if needs[0] else None
-        grad_acts = None
-        if needs[1]:
-            grad_acts = torch.bmm(grad_h[0], w_action.transpose(1, 2)).sum(0).view(acts.shape)
+        # G_1 (unmasked unless the head kernel already masked it: one hidden layer)
+        grad_obs, grad_acts, grads[0], grads[1], grads[2] = _input_layer_backward(
+            grad_h, hidden[0], obs, acts, w_state, w_action, n_hidden > 1, needs[:2]
+        )
         return (
             grad_obs,
             grad_acts,
             None,
             *(g if need else None for g, need in zip(grads, param_needs, strict=True)),
         )
+
+
+def _input_layer_backward(
+    grad: tuple[Tensor, Any],
+    hidden: tuple[Tensor, Any],
+    obs: Tensor,
+    acts: Tensor,
+    w_state: Tensor,
+    w_action: Tensor,
+    apply_mask: bool,
+    input_needs: Sequence[bool],
+) -> tuple[Tensor | None, Tensor | None, Tensor, Tensor, Tensor]:
+    """Backward through the first layer: ``(d obs, d acts, dW_s, dW_a, db_1)``.
+
+    With ``M`` actions per state the numba kernel masks and sums over each state's actions;
+    with one action per state the layer is one product on ``[s, a]``.
+    """
+    (k, _, width), dtype = grad[0].shape, grad[0].dtype
+    batch, n_actions = acts.shape[0], acts.shape[1]
+    if n_actions == 1:
+        if apply_mask:
+            torch.ops.aten.threshold_backward.grad_input(grad[0], hidden[0], 0, grad_input=grad[0])
+        per_state = grad[0]
+        inputs = torch.cat([obs, acts[:, 0]], 1).unsqueeze(0).expand(k, -1, -1)
+        grad_w = torch.bmm(inputs.transpose(1, 2), per_state)
+        grad_w_state = grad_w[:, : obs.shape[1]].contiguous()
+        grad_w_action = grad_w[:, obs.shape[1] :].contiguous()
+    else:
+        per_state = torch.empty((k, batch, width), dtype=dtype)
+        grad_w_action = torch.empty_like(w_action)
+        kernels.first_layer_backward(
+            grad[1], hidden[1], _np(acts), apply_mask, _np(per_state), _np(grad_w_action)
+        )
+        expanded = obs.unsqueeze(0).expand(k, -1, -1)
+        grad_w_state = torch.bmm(expanded.transpose(1, 2), per_state)
+    grad_bias = per_state.sum(1, keepdim=True)
+    grad_obs = torch.bmm(per_state, w_state.transpose(1, 2)).sum(0) if input_needs[0] else None
+    grad_acts = None
+    if input_needs[1]:
+        grad_acts = torch.bmm(grad[0], w_action.transpose(1, 2)).sum(0).view(acts.shape)
+    return grad_obs, grad_acts, grad_w_state, grad_w_action, grad_bias
 
 
 def _fused_forward(
@@ -352,8 +379,13 @@ def _fused_forward(
     widths = _widths(params)
     lease = workspace.lease(k, rows, widths, w_state.dtype)
     hidden = [lease.buffers.view(j, w) for j, w in enumerate(widths)]
-    state_part = torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state)
-    kernels.first_layer(_np(state_part), _np(acts), _np(w_action), hidden[0][1])
+    if n_actions == 1:  # one product on [s, a]
+        inputs = torch.cat([obs, acts[:, 0]], 1).unsqueeze(0).expand(k, -1, -1)
+        weights = torch.cat([w_state, w_action], 1)
+        torch.baddbmm(b_in, inputs, weights, out=hidden[0][0]).relu_()
+    else:  # the state part once per state, shared by its M actions
+        state_part = torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state)
+        kernels.first_layer(_np(state_part), _np(acts), _np(w_action), hidden[0][1])
     w_out, b_out = layers[-2], layers[-1]
     q = torch.empty((k, rows), dtype=w_state.dtype)
     for j in range(1, len(widths)):  # h_{j+1} = relu(h_j W_j + b_j)
@@ -469,7 +501,8 @@ def squash(mean: Tensor, log_std: Tensor, noise: Tensor) -> PolicySample:
 @torch.no_grad()
 def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
     r"""Polyak averaging :math:`\theta' \leftarrow \tau\theta + (1-\tau)\theta'` (the only copy)."""
-    targets, sources = list(target.parameters()), list(source.parameters())
+    targets: list[Tensor] = list(target.parameters())
+    sources: list[Tensor] = list(source.parameters())
     if len(targets) != len(sources):
         raise ValueError(f"target has {len(targets)} parameters, source {len(sources)}")
     torch._foreach_lerp_(targets, sources, tau)  # one call for all tensors

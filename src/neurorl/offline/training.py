@@ -166,6 +166,8 @@ class Trainer:
         tmp = self.checkpoint_path.with_suffix(".tmp")
         torch.save(state, tmp)
         tmp.replace(self.checkpoint_path)
+        if self._writer is not None:  # scalars up to the checkpoint survive an interruption
+            self._writer.flush()
         return self.checkpoint_path
 
     def load_checkpoint(self) -> None:
@@ -236,6 +238,8 @@ class Trainer:
                 if callback is not None:
                     callback(self.step)
                 advance()
+        if self._writer is not None:
+            self._writer.flush()  # the event file is buffered: make every scalar readable now
         return self.export()
 
     def _log(self, name: str, row: Mapping[str, float | int]) -> None:
