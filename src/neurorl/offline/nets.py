@@ -10,7 +10,9 @@ cost one kernel per layer instead of two. The first layer is split into a state 
 action part, :math:`W_1 [s; a] = W_s s + W_a a`, so that when ``M`` actions are scored at the same
 state (CQL's 30 sampled actions plus the data action) the state part is computed once per state.
 This is the same function as two separate ``Linear`` stacks on ``cat([s, a])``; only the
-arithmetic is shared.
+arithmetic is shared. Its forward and backward passes are written by hand
+(:class:`_FusedCritic`), with the steps between the matrix products in the one-pass kernels of
+:mod:`neurorl.offline.kernels`; ordinary autograd gives the same values and gradients (tested).
 """
 
 from __future__ import annotations
@@ -64,11 +66,12 @@ class CriticEnsemble(nn.Module):
 
     Two evaluation paths compute the same function and gradients:
 
-    * :meth:`fused_forward` (the default in float32/float64): one
-      :class:`torch.autograd.Function` with a hand-written backward pass. Activations live in
-      buffers reused from call to call (fresh ``(K, B*M, H)`` tensors cost page faults on every
-      allocation), ReLU masks are applied in place, and weight gradients are skipped when the
-      parameters are not needed (``frozen=True``).
+    * :meth:`forward` (the default for CPU tensors outside autocast): one
+      :class:`torch.autograd.Function` with a hand-written backward pass (:class:`_FusedCritic`).
+      Activations live in buffers reused from call to call (a fresh 16 MB ``(K, B M, H)`` tensor
+      per layer and call costs page faults and cold-cache writes), bias, ReLU and mask steps run
+      in one-pass kernels, and weight gradients are skipped when the parameters are frozen
+      (``frozen=True``, as in actor losses).
     * :meth:`autograd_forward`: the same arithmetic with ordinary autograd; used under
       ``torch.autocast`` (bfloat16) and as the tests' reference for the fused path.
 
