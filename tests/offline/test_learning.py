@@ -11,18 +11,16 @@ from neurorl.offline.td3_bc import TD3BCConfig
 from neurorl.offline.training import TrainConfig, Trainer
 
 CONFIGS = {
-    # TD3+BC at its paper settings, 2x64 networks (CPU-sized)
+    # both at their library defaults (spec §1.4, §2.5) apart from 2x64 networks (CPU-sized)
     "td3bc": TD3BCConfig(hidden=(64, 64)),
-    # CQL: the conservative weight must be small against Pendulum's reward scale
-    # (w = 1 and w = 5 flatten Q in the action and the policy fails, measured: -1130 and -494)
-    "cql": CQLConfig(
-        hidden=(64, 64),
-        gamma=0.95,
-        initial_temperature=0.1,
-        actor_lr=3e-4,
-        n_action_samples=5,
-        cql_weight=0.2,
-    ),
+    "cql": CQLConfig(hidden=(64, 64)),
+}
+STEPS = {
+    "td3bc": 10_000,
+    # CQL (w = 5) needs more updates: every weight fails at 10k (returns -570 to -1520) while the
+    # critics' values are still propagating; w = 5 gives -131 to -144 from 20k on for seeds 0
+    # and 1 (measured, docs/offline.md "CQL on Pendulum: weight and steps")
+    "cql": 30_000,
 }
 
 
@@ -33,7 +31,7 @@ def test_beats_behaviour_policy_on_medium_pendulum(algo, tmp_path):
     torch.use_deterministic_algorithms(True)
     data = make_pendulum_dataset("medium", n_episodes=100, horizon=200, seed=0)
     behaviour_return = data.describe()["mean_return"]
-    steps = 10_000
+    steps = STEPS[algo]
     config = TrainConfig(
         steps=steps,
         eval_every=steps,
