@@ -111,6 +111,25 @@ def test_normalizer_uses_training_split_only(pendulum, tmp_path):
     assert not np.allclose(trainer.normalizer.state_shift, all_states.mean(0))
 
 
+def test_reward_scale_multiplies_training_rewards_only(pendulum, tmp_path):
+    plain = Trainer("cql", pendulum, tmp_path / "a", small_config("cql"), train_config(1), seed=0)
+    scaled = Trainer(
+        "cql", pendulum, tmp_path / "b", small_config("cql"), train_config(1, reward_scale=0.1), 0
+    )
+    rewards = np.concatenate([ep.rewards for ep in plain.train_set.episodes])
+    np.testing.assert_allclose(plain.sampler.all().rewards.numpy(), rewards, rtol=1e-6)
+    np.testing.assert_allclose(scaled.sampler.all().rewards.numpy(), 0.1 * rewards, rtol=1e-6)
+    # everything else about the transitions is unchanged
+    torch.testing.assert_close(scaled.sampler.all().actions, plain.sampler.all().actions)
+    # evaluation data keep raw rewards
+    np.testing.assert_array_equal(
+        np.concatenate([ep.rewards for ep in scaled.test_set.episodes]),
+        np.concatenate([ep.rewards for ep in plain.test_set.episodes]),
+    )
+    with pytest.raises(ValueError, match="reward_scale"):
+        TrainConfig(reward_scale=0.0)
+
+
 def test_cli_make_train_evaluate(tmp_path):
     from neurorl.cli.offline import app
 

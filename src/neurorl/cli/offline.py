@@ -59,6 +59,9 @@ def train(
     tensorboard: Annotated[bool, typer.Option(help="also write TensorBoard scalars")] = False,
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
     bf16: Annotated[bool, typer.Option(help="bfloat16 autocast for the updates")] = False,
+    reward_scale: Annotated[
+        float, typer.Option(help="multiply training rewards by this (CQL on Pendulum: 0.1)")
+    ] = 1.0,
 ) -> None:
     """Train TD3+BC or CQL-SAC on an offline dataset."""
     import torch
@@ -84,6 +87,7 @@ def train(
             tensorboard=tensorboard,
             progress=progress,
             bf16=bf16,
+            reward_scale=reward_scale,
         )
         out_dir = out or Path("results") / f"offline-{algo}-{dataset.stem}-seed{seed}"
         trainer = Trainer(algo, data, out_dir, algo_config, train_config, seed)  # type: ignore[arg-type]

@@ -59,6 +59,12 @@ class TrainConfig:
     """Fraction of episodes held out for evaluation (the report: 80/20)."""
     state_normalization: Literal["standard", "minmax", "none"] = "standard"
     """State scaling fitted on the training split (the report: minmax)."""
+    reward_scale: float = 1.0
+    """Training rewards are multiplied by this (1: none). The CQL gap's gradient is bounded (w
+    per state) while the Bellman gradient grows with the reward scale, so scaling rewards by c
+    acts like weight w/c and log-sum-exp temperature T/c in the raw units (docs/offline.md: 0.1
+    makes CQL w = 5 beat the behaviour policy on Pendulum from 5k updates instead of 20k).
+    Logged Q-values and targets are in scaled units; OPE and rollout returns are not."""
     n_eval_episodes: int = 10
     """Rollouts per evaluation when the dataset names a Gymnasium env."""
     ope_sigma: float = 0.1
@@ -80,6 +86,8 @@ class TrainConfig:
             raise ValueError(f"test_fraction must be in (0, 1), got {self.test_fraction}")
         if self.ope_sigma <= 0:
             raise ValueError(f"ope_sigma must be > 0, got {self.ope_sigma}")
+        if not self.reward_scale > 0:
+            raise ValueError(f"reward_scale must be > 0, got {self.reward_scale}")
 
 
 def build_agent(algo: Algo, obs_dim: int, action_dim: int, config: Any, seed: int) -> Agent:
@@ -129,9 +137,11 @@ class Trainer:
         self.agent = build_agent(
             algo, dataset.observation_dim, dataset.action_dim, algo_config, agent_seed
         )
-        self.sampler = TransitionSampler(
-            normalized_transitions(self.train_set, self.normalizer), sampler_seed
-        )
+        transitions = normalized_transitions(self.train_set, self.normalizer)
+        if self.train_config.reward_scale != 1.0:
+            scaled = transitions.rewards * self.train_config.reward_scale
+            transitions = transitions._replace(rewards=scaled)
+        self.sampler = TransitionSampler(transitions, sampler_seed)
         self.step = 0
         self._behavior: list[np.ndarray] | None = None
         self._writer: Any = None
