@@ -124,6 +124,21 @@ def test_cql_logsumexp_on_constant_q(temperature):
     torch.testing.assert_close(value, torch.full((2, 7), 1.7 + temperature * math.log(30)))
 
 
+def test_cql_logsumexp_gradient_mass_and_reward_scale_identity():
+    # the gap's push-down has total weight 1 per state whatever the scale of Q (docs/offline.md,
+    # "CQL on Pendulum"), and scaling Q by c equals scaling T and the log-densities by 1/c
+    gen = torch.Generator().manual_seed(0)
+    q = (50.0 * torch.randn(4, 30, generator=gen)).requires_grad_(True)
+    log_density = torch.randn(4, 30, generator=gen)
+    cql_logsumexp(q, log_density, 1.0).sum().backward()
+    torch.testing.assert_close(q.grad.sum(-1), torch.ones(4))
+    assert bool((q.grad >= 0).all())
+    c = 0.1
+    scaled = cql_logsumexp(c * q.detach(), log_density, 1.0)
+    raw_units = c * cql_logsumexp(q.detach(), log_density / c, 1.0 / c)
+    torch.testing.assert_close(scaled, raw_units)
+
+
 def test_cql_gap_on_constant_critic_with_importance_correction():
     d_a, n = 2, 10
     config = CQLConfig(hidden=(8,), n_action_samples=n, cql_temperature=1.0)
