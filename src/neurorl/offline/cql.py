@@ -78,7 +78,9 @@ class CQLConfig:
     target_entropy: float | None = None
     """Target entropy of the temperature tuning; None means -|A| (SAC)."""
     cql_weight: float = 5.0
-    """Weight w of the conservative gap (d3rlpy 5; BY571/report 1; CORL 10)."""
+    """Weight w of the conservative gap (d3rlpy 5; BY571/report 1; CORL 10). Its strength is
+    relative to the rewards: rewards scaled by c act like w / c (``TrainConfig.reward_scale``;
+    docs/offline.md, "CQL on Pendulum")."""
     n_action_samples: int = 10
     """N actions per group: uniform, pi(.|s), pi(.|s') (report: 10 each)."""
     cql_temperature: float = 1.0
