@@ -5,7 +5,8 @@ transitions (obs ~ N(0,1)^17, actions ~ U(-1,1)^6, rewards ~ N(0,1), no terminal
 1000 steps for d3rlpy), sampling included (d3rlpy's fit path: ``sample_transition_batch`` then
 ``update``). d3rlpy is measured only if importable (it is not a dependency). Rounds are
 interleaved round-robin so that background load hits every implementation alike; the median
-and max over rounds are printed, then the ratios in one run.
+and max over rounds are printed, then the ratios in one run (of the medians, and the median and
+range of the per-round ratios).
 
 Usage::
 
@@ -127,7 +128,14 @@ def main() -> None:
         print(f"{name} {medians[name]:.1f} updates/s (median; max {max(r):.1f}, rounds {len(r)})")
     for algo in ("td3bc", "cql"):
         if f"d3rlpy-{algo}" in medians:
-            print(f"ratio {algo}/d3rlpy {medians[algo] / medians[f'd3rlpy-{algo}']:.2f}x")
+            # per-round ratios too: each round times both back to back, so slow drifts of the
+            # machine's speed cancel within a round
+            per_round = [a / b for a, b in zip(rates[algo], rates[f"d3rlpy-{algo}"], strict=True)]
+            print(
+                f"ratio {algo}/d3rlpy {medians[algo] / medians[f'd3rlpy-{algo}']:.2f}x "
+                f"(per round: median {statistics.median(per_round):.2f}x, "
+                f"range {min(per_round):.2f}-{max(per_round):.2f})"
+            )
         if f"{algo}-bf16" in medians:
             print(f"ratio {algo}-bf16/{algo} {medians[f'{algo}-bf16'] / medians[algo]:.2f}x")
 
