@@ -138,11 +138,7 @@ class CriticEnsemble(nn.Module):
         Returns:
             ``(K, B)`` for 2-D ``actions``, else ``(K, B, M)``.
         """
-        single = actions.dim() == 2
-        acts = actions.unsqueeze(1) if single else actions
-        params = self.member_parameters(members)
-        if frozen:
-            params = [p.detach() for p in params]
+        single, acts, params = self._call_inputs(actions, members, frozen)
         if torch.is_autocast_enabled("cpu") or obs.device.type != "cpu":
             q = _critic_autograd(obs, acts, params)
         elif not torch.is_grad_enabled() or not (
@@ -157,12 +153,19 @@ class CriticEnsemble(nn.Module):
         self, obs: Tensor, actions: Tensor, members: slice | None = None, frozen: bool = False
     ) -> Tensor:
         """:meth:`forward` through ordinary autograd (the reference for the fused path)."""
+        single, acts, params = self._call_inputs(actions, members, frozen)
+        q = _critic_autograd(obs, acts, params)
+        return q[..., 0] if single else q
+
+    def _call_inputs(
+        self, actions: Tensor, members: slice | None, frozen: bool
+    ) -> tuple[bool, Tensor, list[Tensor]]:
+        """``(one action per state?, (B, M, d_a) actions, parameters)`` for both paths."""
         single = actions.dim() == 2
         params = self.member_parameters(members)
         if frozen:
             params = [p.detach() for p in params]
-        q = _critic_autograd(obs, actions.unsqueeze(1) if single else actions, params)
-        return q[..., 0] if single else q
+        return single, actions.unsqueeze(1) if single else actions, params
 
     def member_parameters(self, members: slice | None = None) -> list[Tensor]:
         """``[w_state, w_action, b_in, W_1, b_1, ..., W_out, b_out]`` of the selected critics."""
@@ -352,8 +355,7 @@ def _input_layer_backward(
         if apply_mask:
             torch.ops.aten.threshold_backward.grad_input(grad[0], hidden[0], 0, grad_input=grad[0])
         per_state = grad[0]
-        inputs = torch.cat([obs, acts[:, 0]], 1).unsqueeze(0).expand(k, -1, -1)
-        grad_w = torch.bmm(inputs.transpose(1, 2), per_state)
+        grad_w = torch.bmm(_state_action_rows(obs, acts, k).transpose(1, 2), per_state)
         grad_w_state = grad_w[:, : obs.shape[1]].contiguous()
         grad_w_action = grad_w[:, obs.shape[1] :].contiguous()
     else:
@@ -383,9 +385,8 @@ def _fused_forward(
     lease = workspace.lease(k, rows, widths, w_state.dtype)
     hidden = [lease.buffers.view(j, w) for j, w in enumerate(widths)]
     if n_actions == 1:  # one product on [s, a]
-        inputs = torch.cat([obs, acts[:, 0]], 1).unsqueeze(0).expand(k, -1, -1)
         weights = torch.cat([w_state, w_action], 1)
-        torch.baddbmm(b_in, inputs, weights, out=hidden[0][0]).relu_()
+        torch.baddbmm(b_in, _state_action_rows(obs, acts, k), weights, out=hidden[0][0]).relu_()
     else:  # the state part once per state, shared by its M actions
         state_part = torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state)
         kernels.first_layer(_np(state_part), _np(acts), _np(w_action), hidden[0][1])
@@ -403,6 +404,11 @@ def _fused_forward(
     if len(widths) == 1:
         q = torch.baddbmm(b_out, hidden[0][0], w_out)[..., 0]
     return q.view(k, batch, n_actions), lease
+
+
+def _state_action_rows(obs: Tensor, acts: Tensor, n_critics: int) -> Tensor:
+    """``[s, a]`` rows ``(K, B, d_s + d_a)`` of a one-action-per-state batch (shared by K)."""
+    return torch.cat([obs, acts[:, 0]], 1).unsqueeze(0).expand(n_critics, -1, -1)
 
 
 def _np(tensor: Tensor) -> Any:
