@@ -6,7 +6,12 @@ import torch
 
 from neurorl.offline.cql import CQL, CQLConfig, cql_logsumexp
 from neurorl.offline.dataset import Transitions
-from neurorl.offline.nets import CriticEnsemble, TanhGaussianActor, soft_update
+from neurorl.offline.nets import (
+    CriticEnsemble,
+    DeterministicActor,
+    TanhGaussianActor,
+    soft_update,
+)
 from neurorl.offline.sampler import Batch, TransitionSampler
 from neurorl.offline.td3_bc import TD3BC, TD3BCConfig
 
@@ -115,6 +120,49 @@ def test_td3bc_targets_move_only_on_actor_steps():
     online = [p.detach().clone() for p in agent.critic.parameters()]
     for t, b, s in zip(agent.critic_target.parameters(), before, online, strict=True):
         torch.testing.assert_close(t, 0.75 * b + 0.25 * s)
+
+
+def float64_td3bc(config):
+    gen = torch.Generator().manual_seed(0)
+    actor = DeterministicActor(4, 2, config.hidden, gen).double()
+    critic = CriticEnsemble(4, 2, config.hidden, config.n_critics, gen).double()
+    return TD3BC(
+        actor,
+        critic,
+        torch.optim.Adam(actor.parameters(), lr=1e-2),
+        torch.optim.Adam(critic.parameters(), lr=1e-2),
+        config,
+        torch.Generator().manual_seed(5),
+    )
+
+
+@pytest.mark.parametrize("hidden", [(8,), (8, 8), (7, 6, 5)])
+def test_td3bc_hand_written_gradients_equal_autograd(hidden):
+    # update() writes the critic's gradients by hand; six updates (three actor steps) must
+    # leave every network and every logged number as the autograd losses do, to rounding
+    config = TD3BCConfig(hidden=hidden)
+    by_hand, reference = float64_td3bc(config), float64_td3bc(config)
+    reference.hand_gradients = False
+    gen = torch.Generator().manual_seed(3)
+    for _ in range(6):
+        batch = Batch(
+            torch.randn(16, 4, dtype=torch.float64, generator=gen),
+            torch.rand(16, 2, dtype=torch.float64, generator=gen) * 2 - 1,
+            torch.randn(16, dtype=torch.float64, generator=gen),
+            torch.randn(16, 4, dtype=torch.float64, generator=gen),
+            (torch.rand(16, generator=gen) < 0.2).double(),
+        )
+        got, want = by_hand.update(batch), reference.update(batch)
+        assert got.keys() == want.keys()
+        for key, value in want.items():
+            assert got[key] == pytest.approx(value, rel=1e-10, abs=1e-12), key
+    for name in ("actor", "critic", "actor_target", "critic_target"):
+        pairs = zip(
+            getattr(by_hand, name).parameters(), getattr(reference, name).parameters(), strict=True
+        )
+        for got_param, want_param in pairs:
+            torch.testing.assert_close(got_param, want_param, rtol=1e-10, atol=1e-12)
+    assert not torch.equal(by_hand.critic.w_state, float64_td3bc(config).critic.w_state)
 
 
 @pytest.mark.parametrize("temperature", [1.0, 0.5, 2.0])

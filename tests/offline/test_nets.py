@@ -82,3 +82,40 @@ def test_bfloat16_autocast_uses_the_autograd_path():
     assert q.dtype == torch.bfloat16
     q.float().sum().backward()
     assert critic.w_state.grad is not None
+
+
+@pytest.mark.parametrize("hidden", [(8,), (8, 8), (7, 6, 5)])
+@pytest.mark.parametrize("members", [None, slice(1, 3)])
+@pytest.mark.parametrize("n_actions", [None, 4])
+def test_forward_and_backward_pass_by_hand_equal_autograd(hidden, members, n_actions):
+    gen = torch.Generator().manual_seed(2)
+    critic = CriticEnsemble(3, 2, hidden, 3, gen).double()
+    shape = (5, 2) if n_actions is None else (5, n_actions, 2)
+    obs = torch.randn(5, 3, dtype=torch.float64, generator=gen, requires_grad=True)
+    acts = torch.randn(shape, dtype=torch.float64, generator=gen, requires_grad=True)
+    q, cached = critic.forward_pass(obs, acts, members)
+    assert not q.requires_grad  # outside autograd
+    weights = torch.randn(q.shape, dtype=torch.float64, generator=gen)
+    grad_obs, grad_acts, grads = critic.backward_pass(cached, weights, True, (True, True))
+    want = gradients(critic, critic.autograd_forward, obs, acts, weights, members=members)
+    torch.testing.assert_close(q, want[0], rtol=1e-12, atol=1e-12)
+    torch.testing.assert_close(grad_obs, want[1], rtol=1e-12, atol=1e-12)
+    torch.testing.assert_close(grad_acts, want[2], rtol=1e-12, atol=1e-12)
+    selected = critic.member_parameters(members)
+    full = [p.grad for p in critic.member_parameters()]
+    for got, param_grad, param in zip(grads, full, selected, strict=True):
+        want_grad = param_grad if members is None else param_grad[members]
+        assert got.shape == param.shape
+        torch.testing.assert_close(got, want_grad, rtol=1e-12, atol=1e-12)
+    with pytest.raises(RuntimeError, match="runs once"):
+        critic.backward_pass(cached, weights)
+
+
+def test_backward_pass_skips_what_is_not_asked():
+    critic = CriticEnsemble(3, 2, (8, 8), 2, torch.Generator().manual_seed(0))
+    q, cached = critic.forward_pass(torch.randn(4, 3), torch.randn(4, 2))
+    grad_obs, grad_acts, grads = critic.backward_pass(
+        cached, torch.ones_like(q), weight_grads=False, input_grads=(False, True)
+    )
+    assert grad_obs is None and grad_acts.shape == (4, 2)
+    assert all(g is None for g in grads)

@@ -157,6 +157,45 @@ class CriticEnsemble(nn.Module):
         q = _critic_autograd(obs, acts, params)
         return q[..., 0] if single else q
 
+    def forward_pass(
+        self, obs: Tensor, actions: Tensor, members: slice | None = None
+    ) -> tuple[Tensor, CriticPass]:
+        """Q-values outside autograd, and the pass that :meth:`backward_pass` differentiates.
+
+        For update rules that write their gradients by hand (TD3+BC's update): the same
+        arithmetic as :meth:`forward` without an autograd graph. Inputs and parameters are
+        taken as constants; the activation buffers are held until the returned pass is
+        differentiated or dropped.
+        """
+        single, acts, params = self._call_inputs(actions, members, frozen=True)
+        obs, acts = obs.detach(), acts.detach()
+        q, lease = _fused_forward(obs, acts, self.workspace, params)
+        return (q[..., 0] if single else q), CriticPass(obs, acts, params, lease, single)
+
+    def backward_pass(
+        self,
+        cached: CriticPass,
+        grad_q: Tensor,
+        weight_grads: bool = True,
+        input_grads: tuple[bool, bool] = (False, False),
+    ) -> tuple[Tensor | None, Tensor | None, list[Tensor | None]]:
+        r"""Vector-Jacobian product of a :meth:`forward_pass`, once per pass.
+
+        Args:
+            cached: the pass.
+            grad_q: :math:`\partial L / \partial q`, the shape of the pass's Q-values.
+            weight_grads: compute the parameter gradients.
+            input_grads: compute ``(d obs, d actions)``.
+
+        Returns:
+            ``(d obs, d actions, gradients in member_parameters order)``, ``None`` where not
+            computed; ``d actions`` has the shape of the pass's actions.
+        """
+        grad_obs, grad_acts, grads = _fused_backward(cached, grad_q, weight_grads, input_grads)
+        if grad_acts is not None and cached.single:
+            grad_acts = grad_acts[:, 0]
+        return grad_obs, grad_acts, grads
+
     def _call_inputs(
         self, actions: Tensor, members: slice | None, frozen: bool
     ) -> tuple[bool, Tensor, list[Tensor]]:
@@ -278,60 +317,85 @@ class _FusedCritic(torch.autograd.Function):
     @torch.autograd.function.once_differentiable
     def backward(ctx: Any, grad_q: Tensor) -> tuple[Tensor | None, ...]:
         obs, acts, *params = ctx.saved_tensors
-        lease: _Lease = ctx.lease
-        if lease.consumed:
-            raise RuntimeError(
-                "the fused critic's backward pass overwrites its activations and runs once; "
-                "retain_graph=True is not supported (use CriticEnsemble.autograd_forward)"
-            )
-        lease.consumed = True
-        needs, param_needs = ctx.needs_input_grad, ctx.needs_input_grad[3:]
-        w_state, w_action = params[0], params[1]
-        w_out = params[-2]
-        k, batch, n_actions = w_state.shape[0], acts.shape[0], acts.shape[1]
-        rows, dtype = batch * n_actions, w_state.dtype
-        widths = _widths(params)
-        n_hidden = len(widths)
-        buffers = lease.buffers
-        hidden = [buffers.view(j, w) for j, w in enumerate(widths)]
-        grads: list[Tensor | None] = [None] * len(params)
-        grad_q = grad_q.reshape(k, rows).contiguous()
-        # output head and last ReLU: G_L, dw_out and the last hidden bias gradient, one pass
-        grad_index, free_index = n_hidden, n_hidden - 1  # G_L in the spare; h_L's buffer is free
-        grad_h = buffers.view(grad_index, widths[-1])
-        grad_w_out = torch.empty((k, widths[-1]), dtype=dtype)
-        grad_bias = torch.empty((k, widths[-1]), dtype=dtype)
-        kernels.head_backward(
-            hidden[-1][1],
-            _np(grad_q),
-            _np(w_out[..., 0]),
-            grad_h[1],
-            _np(grad_w_out),
-            _np(grad_bias),
+        needs = ctx.needs_input_grad
+        grad_obs, grad_acts, grads = _fused_backward(
+            CriticPass(obs, acts, params, ctx.lease, single=False),
+            grad_q,
+            weight_grads=any(needs[3:]),
+            input_grads=(needs[0], needs[1]),
         )
+        param_grads = (g if need else None for g, need in zip(grads, needs[3:], strict=True))
+        return (grad_obs, grad_acts, None, *param_grads)
+
+
+class CriticPass(NamedTuple):
+    """What :meth:`CriticEnsemble.forward_pass` keeps for :meth:`CriticEnsemble.backward_pass`."""
+
+    obs: Tensor
+    """``(B, d_s)`` states."""
+    acts: Tensor
+    """``(B, M, d_a)`` actions."""
+    params: Sequence[Tensor]
+    """The evaluated critics' parameters (``member_parameters`` order)."""
+    lease: _Lease
+    """The activation buffers; they return to the pool when the pass is dropped."""
+    single: bool
+    """One action per state (the Q-values were returned as ``(K, B)``)."""
+
+
+def _fused_backward(
+    cached: CriticPass, grad_q: Tensor, weight_grads: bool, input_grads: tuple[bool, bool]
+) -> tuple[Tensor | None, Tensor | None, list[Tensor | None]]:
+    """``(d obs, d acts, parameter gradients)`` of a fused pass, by hand (:class:`_FusedCritic`).
+
+    The activations are overwritten by the gradients, so a pass is differentiated once. Weight
+    gradients are computed only when ``weight_grads``; the inputs' only where ``input_grads``
+    says so.
+    """
+    obs, acts, params, lease = cached.obs, cached.acts, cached.params, cached.lease
+    if lease.consumed:
+        raise RuntimeError(
+            "the fused critic's backward pass overwrites its activations and runs once; "
+            "retain_graph=True is not supported (use CriticEnsemble.autograd_forward)"
+        )
+    lease.consumed = True
+    w_state, w_out = params[0], params[-2]
+    k, rows, dtype = w_state.shape[0], acts.shape[0] * acts.shape[1], w_state.dtype
+    widths = _widths(params)
+    n_hidden = len(widths)
+    buffers = lease.buffers
+    hidden = [buffers.view(j, w) for j, w in enumerate(widths)]
+    grads: list[Tensor | None] = [None] * len(params)
+    grad_q = grad_q.reshape(k, rows).contiguous()
+    # output head and last ReLU: G_L, dw_out and the last hidden bias gradient, one pass
+    grad_index, free_index = n_hidden, n_hidden - 1  # G_L in the spare; h_L's buffer is free
+    grad_h = buffers.view(grad_index, widths[-1])
+    grad_w_out = torch.empty((k, widths[-1]), dtype=dtype)
+    grad_bias = torch.empty((k, widths[-1]), dtype=dtype)
+    kernels.head_backward(
+        hidden[-1][1], _np(grad_q), _np(w_out[..., 0]), grad_h[1], _np(grad_w_out), _np(grad_bias)
+    )
+    if weight_grads:
         grads[-2], grads[-1] = grad_w_out.unsqueeze(2), grad_q.sum(1).view(k, 1, 1)
         grads[_bias_index(n_hidden)] = grad_bias.unsqueeze(1)
-        for j in reversed(range(1, n_hidden)):  # from G_{j+1} to G_j
-            weight = params[2 * j + 1]
-            if param_needs[2 * j + 1]:
-                grads[2 * j + 1] = torch.bmm(hidden[j - 1][0].transpose(1, 2), grad_h[0])
-            back = buffers.view(free_index, widths[j - 1])
-            torch.bmm(grad_h[0], weight.transpose(1, 2), out=back[0])
-            if j > 1:
-                bias_grad = torch.empty((k, widths[j - 1]), dtype=dtype)
-                kernels.mask_backward(back[1], hidden[j - 1][1], _np(bias_grad))
+    for j in reversed(range(1, n_hidden)):  # from G_{j+1} to G_j
+        if weight_grads:
+            grads[2 * j + 1] = torch.bmm(hidden[j - 1][0].transpose(1, 2), grad_h[0])
+        back = buffers.view(free_index, widths[j - 1])
+        torch.bmm(grad_h[0], params[2 * j + 1].transpose(1, 2), out=back[0])
+        if j > 1:
+            bias_grad = torch.empty((k, widths[j - 1]), dtype=dtype)
+            kernels.mask_backward(back[1], hidden[j - 1][1], _np(bias_grad))
+            if weight_grads:
                 grads[_bias_index(j)] = bias_grad.unsqueeze(1)
-            grad_index, free_index, grad_h = free_index, grad_index, back
-        # G_1 (unmasked unless the head kernel already masked it: one hidden layer)
-        grad_obs, grad_acts, grads[0], grads[1], grads[2] = _input_layer_backward(
-            grad_h, hidden[0], obs, acts, w_state, w_action, n_hidden > 1, needs[:2]
-        )
-        return (
-            grad_obs,
-            grad_acts,
-            None,
-            *(g if need else None for g, need in zip(grads, param_needs, strict=True)),
-        )
+        grad_index, free_index, grad_h = free_index, grad_index, back
+    # G_1 (unmasked unless the head kernel already masked it: one hidden layer)
+    grad_obs, grad_acts, first = _input_layer_backward(
+        grad_h, hidden[0], obs, acts, params, n_hidden > 1, weight_grads, input_grads
+    )
+    if first is not None:
+        grads[0], grads[1], grads[2] = first
+    return grad_obs, grad_acts, grads
 
 
 def _input_layer_backward(
@@ -339,39 +403,41 @@ def _input_layer_backward(
     hidden: tuple[Tensor, Any],
     obs: Tensor,
     acts: Tensor,
-    w_state: Tensor,
-    w_action: Tensor,
+    params: Sequence[Tensor],
     apply_mask: bool,
-    input_needs: Sequence[bool],
-) -> tuple[Tensor | None, Tensor | None, Tensor, Tensor, Tensor]:
-    """Backward through the first layer: ``(d obs, d acts, dW_s, dW_a, db_1)``.
+    weight_grads: bool,
+    input_grads: tuple[bool, bool],
+) -> tuple[Tensor | None, Tensor | None, tuple[Tensor, Tensor, Tensor] | None]:
+    """Backward through the first layer: ``(d obs, d acts, (dW_s, dW_a, db_1) or None)``.
 
     With ``M`` actions per state the numba kernel masks and sums over each state's actions;
-    with one action per state the layer is one product on ``[s, a]``.
+    with one action per state the state and action parts are one product each.
     """
+    w_state, w_action = params[0], params[1]
     (k, _, width), dtype = grad[0].shape, grad[0].dtype
     batch, n_actions = acts.shape[0], acts.shape[1]
+    first: tuple[Tensor, Tensor, Tensor] | None = None
     if n_actions == 1:
         if apply_mask:
             torch.ops.aten.threshold_backward.grad_input(grad[0], hidden[0], 0, grad_input=grad[0])
         per_state = grad[0]
-        grad_w = torch.bmm(_state_action_rows(obs, acts, k).transpose(1, 2), per_state)
-        grad_w_state = grad_w[:, : obs.shape[1]].contiguous()
-        grad_w_action = grad_w[:, obs.shape[1] :].contiguous()
+        if weight_grads:
+            action_rows = acts.view(1, batch, -1).expand(k, -1, -1)
+            grad_w_action = torch.bmm(action_rows.transpose(1, 2), per_state)
     else:
         per_state = torch.empty((k, batch, width), dtype=dtype)
         grad_w_action = torch.empty_like(w_action)
         kernels.first_layer_backward(
             grad[1], hidden[1], _np(acts), apply_mask, _np(per_state), _np(grad_w_action)
         )
-        expanded = obs.unsqueeze(0).expand(k, -1, -1)
-        grad_w_state = torch.bmm(expanded.transpose(1, 2), per_state)
-    grad_bias = per_state.sum(1, keepdim=True)
-    grad_obs = torch.bmm(per_state, w_state.transpose(1, 2)).sum(0) if input_needs[0] else None
+    if weight_grads:
+        grad_w_state = torch.bmm(obs.unsqueeze(0).expand(k, -1, -1).transpose(1, 2), per_state)
+        first = (grad_w_state, grad_w_action, per_state.sum(1, keepdim=True))
+    grad_obs = torch.bmm(per_state, w_state.transpose(1, 2)).sum(0) if input_grads[0] else None
     grad_acts = None
-    if input_needs[1]:
+    if input_grads[1]:
         grad_acts = torch.bmm(grad[0], w_action.transpose(1, 2)).sum(0).view(acts.shape)
-    return grad_obs, grad_acts, grad_w_state, grad_w_action, grad_bias
+    return grad_obs, grad_acts, first
 
 
 def _fused_forward(
@@ -384,9 +450,11 @@ def _fused_forward(
     widths = _widths(params)
     lease = workspace.lease(k, rows, widths, w_state.dtype)
     hidden = [lease.buffers.view(j, w) for j, w in enumerate(widths)]
-    if n_actions == 1:  # one product on [s, a]
-        weights = torch.cat([w_state, w_action], 1)
-        torch.baddbmm(b_in, _state_action_rows(obs, acts, k), weights, out=hidden[0][0]).relu_()
+    if n_actions == 1:  # s W_s + b + a W_a: two products, no [s, a] copy
+        first = hidden[0][0]
+        torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state, out=first)
+        action_rows = acts.view(1, batch, -1).expand(k, -1, -1)
+        torch.baddbmm(first, action_rows, w_action, out=first).relu_()
     else:  # the state part once per state, shared by its M actions
         state_part = torch.baddbmm(b_in, obs.unsqueeze(0).expand(k, -1, -1), w_state)
         kernels.first_layer(_np(state_part), _np(acts), _np(w_action), hidden[0][1])
@@ -404,11 +472,6 @@ def _fused_forward(
     if len(widths) == 1:
         q = torch.baddbmm(b_out, hidden[0][0], w_out)[..., 0]
     return q.view(k, batch, n_actions), lease
-
-
-def _state_action_rows(obs: Tensor, acts: Tensor, n_critics: int) -> Tensor:
-    """``[s, a]`` rows ``(K, B, d_s + d_a)`` of a one-action-per-state batch (shared by K)."""
-    return torch.cat([obs, acts[:, 0]], 1).unsqueeze(0).expand(n_critics, -1, -1)
 
 
 def _np(tensor: Tensor) -> Any:

@@ -133,6 +133,8 @@ class TD3BC:
         self.config = config
         self.generator = generator
         self.n_updates = 0
+        self.hand_gradients = True
+        """Write the critic's gradients by hand in :meth:`update` (False: through autograd)."""
 
     @classmethod
     def build(cls, obs_dim: int, action_dim: int, config: TD3BCConfig, seed: int) -> TD3BC:
@@ -150,15 +152,20 @@ class TD3BC:
         )
 
     # ------------------------------------------------------------------ losses
+    @torch.no_grad()
+    def compute_target(self, batch: Batch) -> Tensor:
+        """``(B,)`` smoothed clipped double-Q targets y (module docstring)."""
+        cfg = self.config
+        noise = torch.randn(batch.actions.shape, generator=self.generator)
+        noise = (noise * cfg.policy_noise).clamp(-cfg.noise_clip, cfg.noise_clip)
+        next_action = (self.actor_target(batch.next_observations) + noise).clamp(-1.0, 1.0)
+        q_next = self.critic_target(batch.next_observations, next_action).min(0).values
+        target: Tensor = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * q_next
+        return target
+
     def compute_critic_loss(self, batch: Batch) -> TD3BCCriticLoss:
         """Bellman loss of every critic against the smoothed clipped double-Q target."""
-        cfg = self.config
-        with torch.no_grad():
-            noise = torch.randn(batch.actions.shape, generator=self.generator)
-            noise = (noise * cfg.policy_noise).clamp(-cfg.noise_clip, cfg.noise_clip)
-            next_action = (self.actor_target(batch.next_observations) + noise).clamp(-1.0, 1.0)
-            q_next = self.critic_target(batch.next_observations, next_action).min(0).values
-            target = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * q_next
+        target = self.compute_target(batch)
         q_data = self.critic(batch.observations, batch.actions)
         loss = ((q_data - target) ** 2).mean(1).sum()
         return TD3BCCriticLoss(loss, q_data, target)
@@ -173,19 +180,30 @@ class TD3BC:
 
     # ------------------------------------------------------------------ update
     def update(self, batch: Batch) -> dict[str, float]:
-        """One critic step, and every ``policy_freq``-th call an actor step + target update."""
+        """One critic step, and every ``policy_freq``-th call an actor step + target update.
+
+        On CPU tensors outside autocast the critic's gradients are written by hand
+        (:meth:`CriticEnsemble.backward_pass`) instead of going through autograd: the same
+        losses and gradients (tested against :meth:`compute_critic_loss` and
+        :meth:`compute_actor_loss` with autograd), without the graph's per-operation cost.
+        ``hand_gradients = False`` selects the autograd path.
+        """
         self.n_updates += 1
-        critic_loss = self.compute_critic_loss(batch)
-        self.critic_optimizer.zero_grad(set_to_none=True)
-        backward(critic_loss.loss)
-        self.critic_optimizer.step()
+        by_hand = (
+            self.hand_gradients
+            and batch.observations.device.type == "cpu"
+            and not torch.is_autocast_enabled("cpu")
+        )
+        critic_step = self._critic_step_by_hand if by_hand else self._critic_step_autograd
+        loss, q_data, target = critic_step(batch)
         out = {
-            "train/critic_loss": float(critic_loss.loss.detach()),
-            "train/q_data": float(critic_loss.q_data.detach().mean()),
-            "train/target": float(critic_loss.target.mean()),
+            "train/critic_loss": float(loss),
+            "train/q_data": float(q_data.mean()),
+            "train/target": float(target.mean()),
         }
         if self.n_updates % self.config.policy_freq == 0:
-            actor_loss = self.compute_actor_loss(batch)
+            actor_loss_of = self._actor_loss_by_hand if by_hand else self.compute_actor_loss
+            actor_loss = actor_loss_of(batch)
             self.actor_optimizer.zero_grad(set_to_none=True)
             # the critic is frozen in the actor loss: its weight gradients are never computed
             backward(actor_loss.loss)
@@ -199,6 +217,50 @@ class TD3BC:
                 "train/q_policy": float(actor_loss.q_policy.detach()),
             }
         return out
+
+    def _critic_step_autograd(self, batch: Batch) -> tuple[Tensor, Tensor, Tensor]:
+        """Critic step through autograd: the loss, ``(K, B)`` Q-values and targets."""
+        critic_loss = self.compute_critic_loss(batch)
+        self.critic_optimizer.zero_grad(set_to_none=True)
+        backward(critic_loss.loss)
+        self.critic_optimizer.step()
+        return critic_loss.loss.detach(), critic_loss.q_data.detach(), critic_loss.target
+
+    def _critic_step_by_hand(self, batch: Batch) -> tuple[Tensor, Tensor, Tensor]:
+        r"""Critic step with :math:`\partial L_Q / \partial Q_k = 2 (Q_k - y) / B` by hand.
+
+        Returns the loss, ``(K, B)`` Q-values and targets (as :meth:`compute_critic_loss`).
+        """
+        target = self.compute_target(batch)
+        q_data, cached = self.critic.forward_pass(batch.observations, batch.actions)
+        error = q_data - target
+        _, _, grads = self.critic.backward_pass(cached, error * (2.0 / error.shape[1]))
+        for param, grad in zip(self.critic.member_parameters(), grads, strict=True):
+            param.grad = grad
+        self.critic_optimizer.step()
+        return error.square().mean(1).sum(), q_data, target
+
+    def _actor_loss_by_hand(self, batch: Batch) -> TD3BCActorLoss:
+        r""":meth:`compute_actor_loss` with the critic's part of the gradient by hand.
+
+        The returned ``loss`` is a surrogate with the value of the actor loss and its gradient
+        in the actor's parameters: :math:`-\lambda \bar Q_1 + L_{BC} - \lambda(\langle\pi, g
+        \rangle - \mathrm{sg}[\langle\pi, g\rangle])`, with :math:`\bar Q_1` a constant and
+        :math:`g = \partial \bar Q_1 / \partial \pi` from :meth:`CriticEnsemble.backward_pass`.
+        """
+        pi = self.actor(batch.observations)
+        q1, cached = self.critic.forward_pass(batch.observations, pi, members=slice(0, 1))
+        q_policy = q1.mean()
+        lambda_ = self.config.alpha / q1.abs().mean()
+        grad_q = torch.full_like(q1, 1.0 / q1.shape[1])  # d mean(Q1) / d Q1
+        _, grad_pi, _ = self.critic.backward_pass(
+            cached, grad_q, weight_grads=False, input_grads=(False, True)
+        )
+        assert grad_pi is not None
+        bc_loss = F.mse_loss(pi, batch.actions)
+        policy_term = (pi * grad_pi).sum()  # zero-valued below, its gradient is g
+        loss = -lambda_ * q_policy + bc_loss - lambda_ * (policy_term - policy_term.detach())
+        return TD3BCActorLoss(loss, lambda_, bc_loss, q_policy)
 
     @torch.no_grad()
     def act(self, obs: Tensor) -> Tensor:
