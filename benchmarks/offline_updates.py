@@ -10,7 +10,7 @@ range of the per-round ratios).
 
 Usage::
 
-    PYTHONPATH=src python benchmarks/offline_updates.py [--rounds 5] [--bf16]
+    PYTHONPATH=src python benchmarks/offline_updates.py [--rounds 5] [--bf16] [--autograd]
 """
 
 from __future__ import annotations
@@ -45,11 +45,12 @@ def synthetic(seed: int = 0) -> Transitions:
     )
 
 
-def ours(algo: str, data: Transitions, bf16: bool) -> Callable[[], None]:
+def ours(algo: str, data: Transitions, bf16: bool, autograd: bool = False) -> Callable[[], None]:
     sampler = TransitionSampler(data, seed=0)
     agent: TD3BC | CQL
     if algo == "td3bc":
         agent = TD3BC.build(OBS_DIM, ACTION_DIM, TD3BCConfig(), seed=0)
+        agent.hand_gradients = not autograd
     else:
         agent = CQL.build(OBS_DIM, ACTION_DIM, CQLConfig(), seed=0)
 
@@ -106,6 +107,11 @@ def main() -> None:
     parser.add_argument("--td3-updates", type=int, default=200, help="timed updates per round")
     parser.add_argument("--cql-updates", type=int, default=30, help="timed updates per round")
     parser.add_argument("--bf16", action="store_true", help="also time a bfloat16 autocast run")
+    parser.add_argument(
+        "--autograd",
+        action="store_true",
+        help="also time TD3+BC with its critic gradients through autograd (hand_gradients=False)",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     data = synthetic()
@@ -114,6 +120,8 @@ def main() -> None:
         contenders[algo] = (ours(algo, data, bf16=False), n)
         if args.bf16:
             contenders[f"{algo}-bf16"] = (ours(algo, data, bf16=True), n)
+        if args.autograd and algo == "td3bc":
+            contenders["td3bc-autograd"] = (ours(algo, data, bf16=False, autograd=True), n)
         peer = d3rlpy_step(algo, data)
         if peer is not None:
             contenders[f"d3rlpy-{algo}"] = (peer, n)
@@ -136,8 +144,10 @@ def main() -> None:
                 f"(per round: median {statistics.median(per_round):.2f}x, "
                 f"range {min(per_round):.2f}-{max(per_round):.2f})"
             )
-        if f"{algo}-bf16" in medians:
-            print(f"ratio {algo}-bf16/{algo} {medians[f'{algo}-bf16'] / medians[algo]:.2f}x")
+        for variant in ("bf16", "autograd"):
+            if f"{algo}-{variant}" in medians:
+                ratio = medians[f"{algo}-{variant}"] / medians[algo]
+                print(f"ratio {algo}-{variant}/{algo} {ratio:.2f}x")
 
 
 if __name__ == "__main__":

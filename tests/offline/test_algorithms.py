@@ -77,7 +77,7 @@ def test_td3bc_lambda_on_constant_critic():
     assert float(loss.lambda_) == pytest.approx(2.5 / 4.0)
     pi = agent.actor(batch.observations)
     bc = float(((pi - batch.actions) ** 2).mean().detach())
-    assert float(loss.loss) == pytest.approx(-(2.5 / 4.0) * -4.0 + bc, rel=1e-6)
+    assert float(loss.loss.detach()) == pytest.approx(-(2.5 / 4.0) * -4.0 + bc, rel=1e-6)
 
 
 def test_td3bc_alpha_zero_is_behaviour_cloning_of_linear_policy():
@@ -227,15 +227,15 @@ def test_cql_lagrange_is_an_explicit_step():
     config = CQLConfig(hidden=(8,), lagrange=True, lagrange_lr=0.1, lagrange_threshold=1e6)
     agent = CQL.build(3, 2, config, seed=0)
     sampler = TransitionSampler(random_transitions(), seed=0)
-    before = float(agent.log_lagrange)
+    before = float(agent.log_lagrange.detach())
     out = agent.update(sampler.sample(32))
     # gap far below the threshold: dual ascent shrinks alpha'
-    assert float(agent.log_lagrange) < before
+    assert float(agent.log_lagrange.detach()) < before
     assert out["train/alpha_prime"] < 1.0
     # the loss computation alone does not change alpha'
-    value = float(agent.log_lagrange)
+    value = float(agent.log_lagrange.detach())
     agent.compute_critic_loss(sampler.sample(32))
-    assert float(agent.log_lagrange) == value
+    assert float(agent.log_lagrange.detach()) == value
 
 
 @pytest.mark.parametrize("algo", ["td3bc", "cql"])

@@ -75,6 +75,9 @@ class CriticEnsemble(nn.Module):
     * :meth:`autograd_forward`: the same arithmetic with ordinary autograd; used under
       ``torch.autocast`` (bfloat16) and as the tests' reference for the fused path.
 
+    :meth:`forward_pass` and :meth:`backward_pass` expose the fused pass's two halves outside
+    autograd, for update rules that write the critic's gradients by hand (TD3+BC's update).
+
     Args:
         obs_dim: state dimension :math:`d_s`.
         action_dim: action dimension :math:`d_a`.
