@@ -209,3 +209,18 @@ def test_tensorboard_without_the_package_fails_before_training(pendulum, tmp_pat
             "td3bc", pendulum, tmp_path, small_config("td3bc"), train_config(2, tensorboard=True)
         )
     assert not (tmp_path / "train.csv").exists()
+
+
+@pytest.mark.parametrize("native", [False, True])
+def test_bf16_without_native_support_warns(pendulum, tmp_path, monkeypatch, native):
+    import warnings
+
+    from neurorl.offline import training
+
+    monkeypatch.setattr(training, "cpu_has_native_bf16", lambda: native)
+    config = small_config("td3bc")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        Trainer("td3bc", pendulum, tmp_path, config, train_config(2, bf16=True))
+    emulated = [w for w in caught if "no native bfloat16" in str(w.message)]
+    assert len(emulated) == (0 if native else 1)

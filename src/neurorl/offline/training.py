@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -116,6 +117,22 @@ def _require_tensorboard() -> None:
         ) from error
 
 
+def cpu_has_native_bf16() -> bool:
+    """Whether oneDNN finds native bfloat16 on this CPU (AVX512-BF16 or AMX)."""
+    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+
+
+def _warn_if_bf16_is_emulated() -> None:
+    if not cpu_has_native_bf16():
+        warnings.warn(
+            "TrainConfig(bf16=True) / --bf16: this CPU has no native bfloat16 (oneDNN finds "
+            "neither AVX512-BF16 nor AMX), so bfloat16 matmuls are emulated; on an AVX2-only "
+            "AMD EPYC CQL ran about 10x slower than float32 (docs/offline.md, Benchmark)",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+
+
 def _seeds(seed: int) -> tuple[int, int, int, int]:
     streams = np.random.SeedSequence(seed).spawn(4)
     a, b, c, d = (int(s.generate_state(1)[0]) for s in streams)
@@ -139,6 +156,8 @@ class Trainer:
         self.train_config = train_config or TrainConfig()
         if self.train_config.tensorboard:
             _require_tensorboard()  # fail now, not at the first log line after training started
+        if self.train_config.bf16:
+            _warn_if_bf16_is_emulated()
         split_seed, agent_seed, sampler_seed, self.eval_seed = _seeds(seed)
         train_idx, test_idx = dataset.split_indices(
             self.train_config.test_fraction, np.random.default_rng(split_seed)
