@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from neurorl.offline.nets import CriticEnsemble
+from neurorl.offline.nets import CriticEnsemble, DeterministicActor
 
 
 def gradients(critic, forward, obs, acts, weights, **kwargs):
@@ -119,3 +119,20 @@ def test_backward_pass_skips_what_is_not_asked():
     )
     assert grad_obs is None and grad_acts.shape == (4, 2)
     assert all(g is None for g in grads)
+
+
+@pytest.mark.parametrize("hidden", [(8,), (8, 8), (7, 6, 5)])
+def test_actor_forward_and_backward_pass_by_hand_equal_autograd(hidden):
+    gen = torch.Generator().manual_seed(0)
+    actor = DeterministicActor(4, 3, hidden, gen).double()
+    obs = torch.randn(10, 4, dtype=torch.float64, generator=gen)
+    weights = torch.randn(10, 3, dtype=torch.float64, generator=gen)
+    actions, cached = actor.forward_pass(obs)
+    assert not actions.requires_grad
+    reference = actor(obs)
+    (reference * weights).sum().backward()
+    torch.testing.assert_close(actions, reference.detach(), rtol=1e-12, atol=1e-12)
+    grads = actor.backward_pass(cached, weights)
+    for param, grad in zip(actor.parameters(), grads, strict=True):
+        assert grad.shape == param.shape
+        torch.testing.assert_close(grad, param.grad, rtol=1e-12, atol=1e-12)

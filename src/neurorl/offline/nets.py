@@ -505,6 +505,59 @@ class DeterministicActor(nn.Module):
         """``(B, d_s) -> (B, d_a)`` actions in [-1, 1]."""
         return torch.tanh(self.body(obs))
 
+    def forward_pass(self, obs: Tensor) -> tuple[Tensor, ActorPass]:
+        r""":meth:`forward` outside autograd, and what :meth:`backward_pass` needs.
+
+        Same arithmetic as :meth:`forward`; the output layer is evaluated as
+        :math:`(W x^\top + b)^\top`, an orientation in which MKL's product with few output
+        columns is about twice as fast. The returned actions are a ``(B, d_a)`` view of a
+        ``(d_a, B)`` tensor.
+        """
+        layers = self._linear_layers()
+        x = obs.detach()
+        inputs = [x]
+        for layer in layers[:-1]:
+            x = torch.addmm(layer.bias.detach(), x, layer.weight.detach().t()).relu_()
+            inputs.append(x)
+        last = layers[-1]
+        out_t = torch.addmm(last.bias.detach().unsqueeze(1), last.weight.detach(), x.t()).tanh_()
+        return out_t.t(), ActorPass(inputs, out_t)
+
+    def backward_pass(self, cached: ActorPass, grad_actions: Tensor) -> list[Tensor]:
+        r"""Gradients of :math:`\langle \partial L/\partial\pi, \pi \rangle` in the weights.
+
+        Backward through ``tanh`` (:math:`1 - \pi^2`), the linear layers and the ReLU masks
+        (one-pass kernel with the bias gradient, as in the critic). Returns the gradients in
+        ``parameters()`` order; the activations of ``cached`` are overwritten.
+        """
+        layers = self._linear_layers()
+        grad_t = grad_actions.t() * (1.0 - cached.output_t.square())  # (d_a, B)
+        pairs = [(torch.mm(grad_t, cached.inputs[-1]), grad_t.sum(1))]  # output layer first
+        grad = torch.mm(grad_t.t(), layers[-1].weight.detach())  # (B, H_L)
+        for index in reversed(range(len(layers) - 1)):
+            hidden, below = cached.inputs[index + 1], cached.inputs[index]
+            grad_bias = torch.empty(hidden.shape[1], dtype=hidden.dtype)
+            kernels.mask_backward(
+                _np(grad.unsqueeze(0)), _np(hidden.unsqueeze(0)), _np(grad_bias.unsqueeze(0))
+            )
+            # dW = G^T x computed as (x^T G)^T: few rows when x is narrow (the states)
+            pairs.append((torch.mm(below.t(), grad).t().contiguous(), grad_bias))
+            if index > 0:
+                grad = torch.mm(grad, layers[index].weight.detach())
+        return [g for pair in reversed(pairs) for g in pair]
+
+    def _linear_layers(self) -> list[nn.Linear]:
+        return [m for m in self.body if isinstance(m, nn.Linear)]
+
+
+class ActorPass(NamedTuple):
+    """What :meth:`DeterministicActor.forward_pass` keeps for its backward pass."""
+
+    inputs: list[Tensor]
+    """The input of every linear layer: the states, then each hidden layer's activations."""
+    output_t: Tensor
+    """``(d_a, B)`` actions (transposed)."""
+
 
 class PolicySample(NamedTuple):
     """Actions drawn from a tanh-Gaussian policy and their log-densities."""

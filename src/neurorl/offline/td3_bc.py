@@ -134,7 +134,7 @@ class TD3BC:
         self.generator = generator
         self.n_updates = 0
         self.hand_gradients = True
-        """Write the critic's gradients by hand in :meth:`update` (False: through autograd)."""
+        """Write the gradients by hand in :meth:`update` (False: through autograd)."""
 
     @classmethod
     def build(cls, obs_dim: int, action_dim: int, config: TD3BCConfig, seed: int) -> TD3BC:
@@ -158,10 +158,17 @@ class TD3BC:
         cfg = self.config
         noise = torch.randn(batch.actions.shape, generator=self.generator)
         noise = (noise * cfg.policy_noise).clamp(-cfg.noise_clip, cfg.noise_clip)
-        next_action = (self.actor_target(batch.next_observations) + noise).clamp(-1.0, 1.0)
+        next_action = (self._target_actions(batch.next_observations) + noise).clamp(-1.0, 1.0)
         q_next = self.critic_target(batch.next_observations, next_action).min(0).values
         target: Tensor = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * q_next
         return target
+
+    def _target_actions(self, next_obs: Tensor) -> Tensor:
+        r""":math:`\pi'(s')`; through the faster ``forward_pass`` when the target has one."""
+        if isinstance(self.actor_target, DeterministicActor):
+            return self.actor_target.forward_pass(next_obs)[0]
+        actions: Tensor = self.actor_target(next_obs)
+        return actions
 
     def compute_critic_loss(self, batch: Batch) -> TD3BCCriticLoss:
         """Bellman loss of every critic against the smoothed clipped double-Q target."""
@@ -182,15 +189,17 @@ class TD3BC:
     def update(self, batch: Batch) -> dict[str, float]:
         """One critic step, and every ``policy_freq``-th call an actor step + target update.
 
-        On CPU tensors outside autocast the critic's gradients are written by hand
-        (:meth:`CriticEnsemble.backward_pass`) instead of going through autograd: the same
-        losses and gradients (tested against :meth:`compute_critic_loss` and
-        :meth:`compute_actor_loss` with autograd), without the graph's per-operation cost.
-        ``hand_gradients = False`` selects the autograd path.
+        On CPU tensors outside autocast the gradients are written by hand
+        (:meth:`CriticEnsemble.backward_pass`, :meth:`DeterministicActor.backward_pass`)
+        instead of going through autograd: the same losses and gradients (tested against
+        :meth:`compute_critic_loss` and :meth:`compute_actor_loss` with autograd), without the
+        graph's per-operation cost. ``hand_gradients = False`` selects the autograd path.
         """
         self.n_updates += 1
         by_hand = (
             self.hand_gradients
+            and isinstance(self.critic, CriticEnsemble)
+            and isinstance(self.actor, DeterministicActor)
             and batch.observations.device.type == "cpu"
             and not torch.is_autocast_enabled("cpu")
         )
@@ -202,19 +211,15 @@ class TD3BC:
             "train/target": float(target.mean()),
         }
         if self.n_updates % self.config.policy_freq == 0:
-            actor_loss_of = self._actor_loss_by_hand if by_hand else self.compute_actor_loss
-            actor_loss = actor_loss_of(batch)
-            self.actor_optimizer.zero_grad(set_to_none=True)
-            # the critic is frozen in the actor loss: its weight gradients are never computed
-            backward(actor_loss.loss)
-            self.actor_optimizer.step()
+            actor_step = self._actor_step_by_hand if by_hand else self._actor_step_autograd
+            actor_loss = actor_step(batch)
             soft_update(self.critic_target, self.critic, self.config.tau)
             soft_update(self.actor_target, self.actor, self.config.tau)
             out |= {
-                "train/actor_loss": float(actor_loss.loss.detach()),
+                "train/actor_loss": float(actor_loss.loss),
                 "train/lambda": float(actor_loss.lambda_),
-                "train/bc_loss": float(actor_loss.bc_loss.detach()),
-                "train/q_policy": float(actor_loss.q_policy.detach()),
+                "train/bc_loss": float(actor_loss.bc_loss),
+                "train/q_policy": float(actor_loss.q_policy),
             }
         return out
 
@@ -240,27 +245,45 @@ class TD3BC:
         self.critic_optimizer.step()
         return error.square().mean(1).sum(), q_data, target
 
-    def _actor_loss_by_hand(self, batch: Batch) -> TD3BCActorLoss:
-        r""":meth:`compute_actor_loss` with the critic's part of the gradient by hand.
+    def _actor_step_autograd(self, batch: Batch) -> TD3BCActorLoss:
+        """Actor step through autograd; returns the (detached) loss terms."""
+        actor_loss = self.compute_actor_loss(batch)
+        self.actor_optimizer.zero_grad(set_to_none=True)
+        # the critic is frozen in the actor loss: its weight gradients are never computed
+        backward(actor_loss.loss)
+        self.actor_optimizer.step()
+        return TD3BCActorLoss(
+            actor_loss.loss.detach(),
+            actor_loss.lambda_,
+            actor_loss.bc_loss.detach(),
+            actor_loss.q_policy.detach(),
+        )
 
-        The returned ``loss`` is a surrogate with the value of the actor loss and its gradient
-        in the actor's parameters: :math:`-\lambda \bar Q_1 + L_{BC} - \lambda(\langle\pi, g
-        \rangle - \mathrm{sg}[\langle\pi, g\rangle])`, with :math:`\bar Q_1` a constant and
-        :math:`g = \partial \bar Q_1 / \partial \pi` from :meth:`CriticEnsemble.backward_pass`.
+    def _actor_step_by_hand(self, batch: Batch) -> TD3BCActorLoss:
+        r"""Actor step with :math:`\partial L_\pi / \partial \pi` by hand.
+
+        :math:`\partial L_\pi/\partial\pi = -\lambda\, \partial \bar Q_1/\partial\pi +
+        2(\pi - a)/(B d_a)`, with :math:`\partial \bar Q_1/\partial\pi` from
+        :meth:`CriticEnsemble.backward_pass` (no critic weight gradients) and the actor's
+        weight gradients from :meth:`DeterministicActor.backward_pass`.
         """
-        pi = self.actor(batch.observations)
-        q1, cached = self.critic.forward_pass(batch.observations, pi, members=slice(0, 1))
+        pi, actor_pass = self.actor.forward_pass(batch.observations)
+        q1, critic_pass = self.critic.forward_pass(batch.observations, pi, members=slice(0, 1))
         q_policy = q1.mean()
         lambda_ = self.config.alpha / q1.abs().mean()
         grad_q = torch.full_like(q1, 1.0 / q1.shape[1])  # d mean(Q1) / d Q1
-        _, grad_pi, _ = self.critic.backward_pass(
-            cached, grad_q, weight_grads=False, input_grads=(False, True)
+        _, grad_q_pi, _ = self.critic.backward_pass(
+            critic_pass, grad_q, weight_grads=False, input_grads=(False, True)
         )
-        assert grad_pi is not None
-        bc_loss = F.mse_loss(pi, batch.actions)
-        policy_term = (pi * grad_pi).sum()  # zero-valued below, its gradient is g
-        loss = -lambda_ * q_policy + bc_loss - lambda_ * (policy_term - policy_term.detach())
-        return TD3BCActorLoss(loss, lambda_, bc_loss, q_policy)
+        assert grad_q_pi is not None
+        error = pi - batch.actions
+        bc_loss = error.square().mean()
+        grad_pi = error * (2.0 / error.numel()) - lambda_ * grad_q_pi
+        grads = self.actor.backward_pass(actor_pass, grad_pi)
+        for param, grad in zip(self.actor.parameters(), grads, strict=True):
+            param.grad = grad
+        self.actor_optimizer.step()
+        return TD3BCActorLoss(-lambda_ * q_policy + bc_loss, lambda_, bc_loss, q_policy)
 
     @torch.no_grad()
     def act(self, obs: Tensor) -> Tensor:
