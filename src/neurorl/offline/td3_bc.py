@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -240,9 +241,7 @@ class TD3BC:
         q_data, cached = self.critic.forward_pass(batch.observations, batch.actions)
         error = q_data - target
         _, _, grads = self.critic.backward_pass(cached, error * (2.0 / error.shape[1]))
-        for param, grad in zip(self.critic.member_parameters(), grads, strict=True):
-            param.grad = grad
-        self.critic_optimizer.step()
+        _step_with(self.critic_optimizer, self.critic.member_parameters(), grads)
         return error.square().mean(1).sum(), q_data, target
 
     def _actor_step_autograd(self, batch: Batch) -> TD3BCActorLoss:
@@ -280,9 +279,7 @@ class TD3BC:
         bc_loss = error.square().mean()
         grad_pi = error * (2.0 / error.numel()) - lambda_ * grad_q_pi
         grads = self.actor.backward_pass(actor_pass, grad_pi)
-        for param, grad in zip(self.actor.parameters(), grads, strict=True):
-            param.grad = grad
-        self.actor_optimizer.step()
+        _step_with(self.actor_optimizer, self.actor.parameters(), grads)
         return TD3BCActorLoss(-lambda_ * q_policy + bc_loss, lambda_, bc_loss, q_policy)
 
     @torch.no_grad()
@@ -314,3 +311,14 @@ class TD3BC:
         self.critic_optimizer.load_state_dict(state["critic_optimizer"])
         self.generator.set_state(state["generator"])
         self.n_updates = int(state["n_updates"])
+
+
+def _step_with(
+    optimizer: torch.optim.Optimizer,
+    params: Iterable[Tensor],
+    grads: Sequence[Tensor | None],
+) -> None:
+    """Install hand-written gradients as ``.grad`` (in parameter order) and take one step."""
+    for param, grad in zip(params, grads, strict=True):
+        param.grad = grad
+    optimizer.step()
