@@ -110,7 +110,7 @@ def main() -> None:
     parser.add_argument(
         "--autograd",
         action="store_true",
-        help="also time TD3+BC with its critic gradients through autograd (hand_gradients=False)",
+        help="also time TD3+BC with its gradients through autograd (hand_gradients=False)",
     )
     args = parser.parse_args()
     torch.set_num_threads(1)

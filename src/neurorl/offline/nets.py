@@ -509,9 +509,9 @@ class DeterministicActor(nn.Module):
         r""":meth:`forward` outside autograd, and what :meth:`backward_pass` needs.
 
         Same arithmetic as :meth:`forward`; the output layer is evaluated as
-        :math:`(W x^\top + b)^\top`, an orientation in which MKL's product with few output
-        columns is about twice as fast. The returned actions are a ``(B, d_a)`` view of a
-        ``(d_a, B)`` tensor.
+        :math:`(W x^\top + b)^\top`: MKL computes a product with few rows (here ``d_a``) about
+        twice as fast as the same product with few columns (:math:`x W^\top`). The returned
+        actions are a ``(B, d_a)`` view of a ``(d_a, B)`` tensor.
         """
         layers = self._linear_layers()
         x = obs.detach()
@@ -528,7 +528,7 @@ class DeterministicActor(nn.Module):
 
         Backward through ``tanh`` (:math:`1 - \pi^2`), the linear layers and the ReLU masks
         (one-pass kernel with the bias gradient, as in the critic). Returns the gradients in
-        ``parameters()`` order; the activations of ``cached`` are overwritten.
+        ``parameters()`` order; ``cached`` is only read.
         """
         layers = self._linear_layers()
         grad_t = grad_actions.t() * (1.0 - cached.output_t.square())  # (d_a, B)
