@@ -11,3 +11,6 @@ try:  # torch is in the `deep` extra; tests that need it import it themselves
     torch.set_num_threads(1)
 except ImportError:  # pragma: no cover
     pass
+
+# The tests use the bundled data; a user's own data folder must not change their outcome.
+os.environ.pop("NEURORL_DATA", None)

@@ -6,6 +6,9 @@ agents behind one protocol (``neurorl.agents``), a runner with a results store
 source documents' figures.
 """
 
-__version__ = "0.1.0"
+from importlib import metadata as _metadata
+
+# The version has one source, the package metadata (``version`` in pyproject.toml).
+__version__ = _metadata.version("neurorl")
 
 __all__ = ["__version__"]

@@ -96,7 +96,7 @@ def load_tmaze(path: Path | str | None = None) -> TMazeData:
     """Read the T-maze JSON file and check its invariants.
 
     Args:
-        path: the JSON file (default: ``RLwithReplay/tmaze_mdp_derived.json`` of the shared data).
+        path: the JSON file (default: ``RLwithReplay/tmaze_mdp_derived.json`` of the data folder).
 
     Raises:
         MDPValidationError: a key is missing, an id is out of range, a row does not sum to 1, a

@@ -14,7 +14,7 @@ replay_iterations), ``trajectories.parquet`` (the visited states of every trial)
 and selects alpha by Eq. 6 (Fig. 4).
 
 The MDPs come from :func:`neurorl.robot.circular_maze` (data: the Massi2022 repository of E.
-Poniatowski, see ``shared/data/Massi2022/SOURCE.md``). The agents and the trial loop are shared
+Poniatowski, see ``neurorl/data/Massi2022/SOURCE.md``). The agents and the trial loop are shared
 with experiment 1 (:mod:`neurorl.experiments.massi2022_common`).
 """
 

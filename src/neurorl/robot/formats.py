@@ -2,7 +2,7 @@ r"""Readers for the robot data formats of Massi et al. (2022), each validating i
 
 Every reader takes a path and returns a frozen container of numpy arrays; a problem in the file
 raises :class:`RobotDataError` whose message starts with ``file:line:`` (compiler style) and
-names the offending field. The formats (see ``docs/robot.md`` and ``shared/data/README.md``):
+names the offending field. The formats (see ``docs/robot.md`` and ``neurorl/data/README.md``):
 
 * :func:`load_transition_counts`: ``s0,a,s1, count`` CSV (``Massi2022/transitions.txt``);
 * :func:`load_transition_table`: ``s0,a,s1, p`` CSV (``transitions_stochastic.txt``, ...);

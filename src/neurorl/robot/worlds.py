@@ -17,8 +17,8 @@ entropy of Eq. 5 (:attr:`RobotMDP.entropy`). Occupancy maps for figure backgroun
 :func:`circular_maze_map`, :func:`realistic_world_map`.
 
 Data are read at run time from ``neurorl.data.data_path`` (``$NEURORL_DATA`` overrides), or
-from ``data_dir`` when given (a folder laid out like ``shared/data/Massi2022`` or
-``shared/data/combining_MB_MF_replay``).
+from ``data_dir`` when given (a folder laid out like the bundled ``Massi2022`` or
+``combining_MB_MF_replay`` folders).
 """
 
 from __future__ import annotations
@@ -218,7 +218,7 @@ def circular_maze(
         reward_value: reward for entering the goal.
         tie_rule: see :func:`circular_maze_transition`.
         source: see :func:`circular_maze_transition`.
-        data_dir: folder holding the Massi2022 files (default: the shared data).
+        data_dir: folder holding the Massi2022 files (default: the data folder, bundled or ``$NEURORL_DATA``).
 
     Returns:
         A :class:`RobotMDP` with ``allowed_actions`` False on (18, 2) and (35, 7).
