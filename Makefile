@@ -22,7 +22,8 @@ demo: setup
 	@echo "figures: results/demo/*/*/figures/  report: results/demo/*/report.md"
 
 lint: setup
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks examples
+	$(BIN)/ruff format --check src tests benchmarks examples
 
 typecheck: setup
 	$(BIN)/mypy

@@ -50,7 +50,10 @@ def test_data_root_is_the_bundle_unless_overridden(monkeypatch, tmp_path):
     data.export_data(tmp_path / "copy")
     monkeypatch.setenv(data.ENV_VAR, str(tmp_path / "copy"))
     assert data.data_root() == tmp_path / "copy"
-    assert data.data_path("Massi2022", "transitions.txt") == tmp_path / "copy/Massi2022/transitions.txt"
+    assert (
+        data.data_path("Massi2022", "transitions.txt")
+        == tmp_path / "copy/Massi2022/transitions.txt"
+    )
 
 
 def test_an_incomplete_or_absent_override_is_refused_naming_what_is_missing(monkeypatch, tmp_path):
@@ -108,10 +111,14 @@ def test_no_test_source_or_target_reads_the_folder_beside_the_checkout():
     sibling = "../" + "shared"
     tracked = subprocess.run(
         ["git", "ls-files", "src", "tests", "benchmarks", "examples", "Makefile", ".ci"],
-        cwd=REPO, capture_output=True, text=True, check=True,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout.split()
     offenders = [
-        f for f in tracked
+        f
+        for f in tracked
         if f.endswith((".py", "Makefile", "run", ".sh", ".toml", ".cfg"))
         and (sibling in (REPO / f).read_text() or "shared/" + "data" in (REPO / f).read_text())
     ]

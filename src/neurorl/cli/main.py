@@ -42,6 +42,29 @@ def _fail(message: str) -> None:
     raise typer.Exit(code=2)
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from neurorl import __version__
+
+        typer.echo(f"neurorl {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main_options(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            callback=_print_version,
+            is_eager=True,
+            help="print the version (from the package metadata) and exit",
+        ),
+    ] = False,
+) -> None:
+    """neurorl: neuro-inspired reinforcement learning."""
+
+
 @app.command("list")
 def list_experiments() -> None:
     """List the registered experiments with one-line descriptions."""
