@@ -5,7 +5,8 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.neurorl-installed
 export PYTHONHASHSEED := 0
 
-.PHONY: setup demo test test-slow lint typecheck clean bench-pool pooltool-venv bench-offline bench-massi2022
+.PHONY: setup demo test test-slow lint typecheck docs check-wheel report-check clean bench-pool \
+	pooltool-venv bench-offline bench-massi2022
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -22,8 +23,8 @@ demo: setup
 	@echo "figures: results/demo/*/*/figures/  report: results/demo/*/report.md"
 
 lint: setup
-	$(BIN)/ruff check src tests benchmarks examples
-	$(BIN)/ruff format --check src tests benchmarks examples
+	$(BIN)/ruff check src tests benchmarks examples tools
+	$(BIN)/ruff format --check src tests benchmarks examples tools
 
 typecheck: setup
 	$(BIN)/mypy
@@ -31,6 +32,15 @@ typecheck: setup
 test: setup lint typecheck
 	$(BIN)/pytest -m "not slow" -n 2 -q
 	$(BIN)/pytest --doctest-modules src/neurorl -q -p no:cacheprovider
+	$(MAKE) --no-print-directory docs check-wheel
+
+# The documentation site (MkDocs + Material, API reference from the docstrings): site/index.html.
+docs: setup
+	$(BIN)/mkdocs build --strict --quiet
+
+# Build the wheel, install it into a fresh venv and run it from a folder outside the checkout.
+check-wheel: setup
+	$(BIN)/python tools/check_wheel.py
 
 test-slow: setup
 	$(BIN)/pytest -m slow -q
@@ -60,4 +70,4 @@ bench-pool: setup
 	if test -x $(PT_VENV)/bin/python; then PYTHONPATH=src $(PT_VENV)/bin/python benchmarks/pool.py --grid-only; fi
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache site
