@@ -23,8 +23,8 @@ demo: setup
 	@echo "figures: results/demo/*/*/figures/  report: results/demo/*/report.md"
 
 lint: setup
-	$(BIN)/ruff check src tests benchmarks examples tools
-	$(BIN)/ruff format --check src tests benchmarks examples tools
+	$(BIN)/ruff check src tests benchmarks examples tools docs/_ext
+	$(BIN)/ruff format --check src tests benchmarks examples tools docs/_ext
 
 typecheck: setup
 	$(BIN)/mypy
@@ -36,7 +36,7 @@ test: setup lint typecheck
 
 # The documentation site (MkDocs + Material, API reference from the docstrings): site/index.html.
 docs: setup
-	$(BIN)/mkdocs build --strict --quiet
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
 
 # Build the wheel, install it into a fresh venv and run it from a folder outside the checkout.
 check-wheel: setup

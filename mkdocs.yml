@@ -9,10 +9,11 @@ strict: true
 # docs/_ext holds the build's griffe extension, not pages.
 exclude_docs: |
   _ext/
-# No repo_url: the site links to nothing outside itself.
+# No repo_url: the pages have no edit or source links to a code host.
 
 theme:
   name: material
+  font: false  # system fonts: the pages load nothing from outside the site
   features:
     - navigation.sections
     - navigation.top
@@ -59,7 +60,8 @@ markdown_extensions:
 
 plugins:
   - search
-  - autorefs
+  - autorefs:
+      link_titles: external
   - mkdocstrings:
       default_handler: python
       handlers:

@@ -16,7 +16,7 @@ they are the readable reference. When numba is installed the experts call the *s
 compiled with ``numba.njit`` (``fast=True``); both consume the random generator identically
 (only ``rng.random()``), so the two paths give bit-identical results (tested).
 
-Deviations and interpretations (specs/massi2022.md §4-5): goals are absorbing in the MB model
+Deviations and interpretations: goals are absorbing in the MB model
 and ``Q(goal, ·) = 0`` after each reward (reference behaviour, X35); the paper's shuffled replay
 draws passes without replacement, reshuffled each pass (X29, ``sampling="with_replacement"`` is
 the reference code's); the MB window is the exact last-30-outcomes window (X30,

@@ -1,6 +1,6 @@
 r"""A meta-controller that composes experts behind the :class:`~neurorl.agents.Agent` protocol.
 
-Massi et al. (2022) §4.1.3, after Dromnelle et al. (2020b); STYLE.md principle 5. At each
+Massi et al. (2022) §4.1.3, after Dromnelle et al. (2020b). At each
 decision in state :math:`s` the meta-controller
 
 1. reads each expert's low-pass filtered action distribution :math:`f_E(s)` and filtered planning

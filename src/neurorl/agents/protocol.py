@@ -1,6 +1,6 @@
 """The agent protocol that every agent, expert and meta-controller implements.
 
-The lifecycle is dopamine's (STYLE.md principle 5): the runner calls ``begin_episode`` with the
+The lifecycle is dopamine's: the runner calls ``begin_episode`` with the
 first observation, then ``step`` with each reward and observation, then ``end_episode``. Agents
 learn inside these calls, return the next action, and report their own metrics as a
 ``dict[str, float]`` with namespaced keys (``"replay/backups"``); the runner decides where the

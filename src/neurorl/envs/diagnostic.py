@@ -1,4 +1,4 @@
-"""Diagnostic environments with a known optimum, shipped for smoke tests (STYLE.md tier 4)."""
+"""Diagnostic environments with a known optimum, shipped for smoke tests."""
 
 from __future__ import annotations
 

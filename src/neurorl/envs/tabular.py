@@ -1,6 +1,6 @@
 """A tabular MDP defined entirely by data, as a Gymnasium environment.
 
-The model is exposed in two forms (STYLE.md, principle 2): dense numpy arrays for vectorised
+The model is exposed in two forms: dense numpy arrays for vectorised
 planners, ``transition`` ``(S, A, S')`` and ``reward`` ``(S, A, S')``, and Gymnasium's toy-text
 ``P[s][a] -> [(prob, s', r, terminated)]`` for compatibility.
 """

@@ -389,7 +389,7 @@ REFERENCE = HybridConfig(
     cost_accounting="reference",
     first_start=0,
 )
-"""The reference code's behaviour (specs/massi2022.md §5: X26, X28-X32, X13)."""
+"""The reference code's behaviour (items X26, X28-X32, X13)."""
 
 EXPERIMENT = register(
     Experiment(

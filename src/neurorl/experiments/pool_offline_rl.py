@@ -1,6 +1,6 @@
 r"""``pool-offline-rl``: learning pool shots from (simulated) humans with offline RL.
 
-Reproduces chapter 5 of the billiards report (``seeds/001_577bd753e1908af0.txt``): TD3+BC and
+Reproduces chapter 5 of the billiards report: TD3+BC and
 CQL-SAC trained on the report's MDP (states: the 7 tracked variables, actions: cue angle and
 impulse force, sparse terminal reward) built from the shot windows around the hitting time;
 80/20 split by shot; the agent is evaluated by rolling its policy out from the test windows'

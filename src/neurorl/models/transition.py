@@ -1,11 +1,11 @@
 r"""Transition model learned from experience: counts, sliding windows, predecessor index.
 
-The model is Eq. 3 of Massi et al. (2022) (``seeds/002_4a1887167f559e00.txt``, §2.1):
+The model is Eq. 3 of Massi et al. (2022) (§2.1):
 
 .. math:: \hat T(s, a, s') = \frac{V_N(s, a, s')}{V_N(s, a)}
 
 where :math:`V_N(s,a)` counts the visits of ``(s, a)`` and :math:`V_N(s,a,s')` the outcomes
-``s'``. Two estimates are offered (``specs/massi2022.md`` §1.3):
+``s'``. Two estimates are offered:
 
 * ``"counts"``: counts / visits (exact ratio of integers);
 * ``"running"``: the running-frequency form of the E1/E2 references,

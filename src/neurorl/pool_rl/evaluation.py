@@ -6,7 +6,7 @@ time lies in the range of angles of successful human shots and the force exceeds
 .. math:: \mathrm{success} = [\theta_{t_h} \in [\theta_{lo}, \theta_{hi}]] \wedge [F_{t_h} > F_{min}].
 
 The report quotes [104.1158, 105.957] (range) and [104.726, 105.291] (hard range) for its fixed
-layout and no force threshold value. Here both ranges are *derived* (spec ``pool_task.md`` §6.4):
+layout and no force threshold value. Here both ranges are *derived*:
 central quantile intervals of :math:`\theta_{t_h}` over the successful training shots (defaults
 5-95 % and 30-70 %), and :math:`F_{min}` a low quantile (default 2 %) of their :math:`F_{t_h}`.
 
@@ -40,7 +40,7 @@ and the agents alike.
 speed at :math:`t_h - 1` (the last interval wholly before the contact) are struck in the shot
 simulator, which says whether the target ball is pocketed.
 
-**Shot-level weighted importance sampling** (report Eq. 3.17; spec ``offline_rl.md`` §6, the
+**Shot-level weighted importance sampling** (report Eq. 3.17, in its
 contextual-bandit form): context :math:`x_i = s_0`, logged action :math:`a_i = a_{t_h-1}` (the hitting action) in
 [-1, 1] units, reward :math:`r_i` the recorded outcome,
 

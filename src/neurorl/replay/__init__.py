@@ -1,6 +1,6 @@
 r"""Replay and model-based planning: memories, strategies, stop criteria, budgets, cost.
 
-Replay is composition (STYLE.md principle 6): **storage** (:class:`EpisodicMemory`,
+Replay is composition: **storage** (:class:`EpisodicMemory`,
 :class:`PriorityBuffer`, a :class:`neurorl.models.WorldModel`) + **strategy**
 (:class:`ReplayStrategy`: what to back up, in which order) + **stop criterion**
 (:class:`StopCriterion`) + **budget** (maximum number of backups). Every phase returns a

@@ -1,6 +1,6 @@
 r"""The pieces every replay strategy shares: transitions, the value table, cost, protocols.
 
-Replay is composition (STYLE.md principle 6): a *storage* (an
+Replay is composition: a *storage* (an
 :class:`~neurorl.replay.memory.EpisodicMemory`, a
 :class:`~neurorl.replay.priority.PriorityBuffer` or a :class:`~neurorl.models.WorldModel`),
 a *strategy* that decides what to back up next (:class:`ReplayStrategy`), a *stop criterion*

@@ -1,7 +1,7 @@
 r"""Pure planning rules: the Eq. 4 backup, value iteration, policy evaluation, sweeping priorities.
 
-Sources: Sutton & Barto (2018) ch. 4 and §8.4; Massi et al. (2022), Eqs. 4, 7-8
-(``seeds/002_4a1887167f559e00.txt``); Moore & Atkeson (1993); Peng & Williams (1993).
+Sources: Sutton & Barto (2018) ch. 4 and §8.4; Massi et al. (2022), Eqs. 4, 7-8; Moore & Atkeson
+(1993); Peng & Williams (1993).
 
 Conventions: ``transition`` has shape ``(S, A, S')``; ``reward`` is ``(S, A)`` (expected
 immediate reward) or ``(S, A, S')`` (per transition, reduced to
