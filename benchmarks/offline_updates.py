@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 from neurorl.offline.cql import CQL, CQLConfig
-from neurorl.offline.dataset import Transitions
+from neurorl.offline.episodes import Transitions
 from neurorl.offline.sampler import TransitionSampler
 from neurorl.offline.td3_bc import TD3BC, TD3BCConfig
 

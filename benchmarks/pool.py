@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from neurorl.pool.physics import Layout, shoot
+from neurorl.pool.shots import shoot
+from neurorl.pool.table import Layout
 
 
 def shots_per_second(n_shots: int = 2000, t_min: float = 0.0) -> float:

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from neurorl.offline.cql import CQL, CQLConfig, cql_logsumexp
-from neurorl.offline.dataset import Transitions
+from neurorl.offline.episodes import Transitions
 from neurorl.offline.nets import (
     CriticEnsemble,
     DeterministicActor,

@@ -2,13 +2,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from neurorl.offline.dataset import (
-    DatasetValidationError,
-    Episode,
-    Normalizer,
-    OfflineDataset,
-    normalized_transitions,
-)
+from neurorl.offline.dataset import OfflineDataset
+from neurorl.offline.episodes import DatasetValidationError, Episode
+from neurorl.offline.normalization import Normalizer, normalized_transitions
 
 
 def make_episode(n_steps, rng, terminal=False, timeout=True, d_s=3, d_a=2, with_lp=False):

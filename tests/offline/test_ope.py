@@ -6,7 +6,8 @@ import pytest
 import torch
 
 from neurorl.offline import ope
-from neurorl.offline.dataset import Episode, OfflineDataset
+from neurorl.offline.dataset import OfflineDataset
+from neurorl.offline.episodes import Episode
 from neurorl.offline.pendulum import GaussianPolicy, behavior_policy, make_pendulum_dataset
 
 

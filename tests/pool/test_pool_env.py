@@ -3,7 +3,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from neurorl.pool.env import PoolShotEnv
-from neurorl.pool.physics import Layout
+from neurorl.pool.table import Layout
 
 
 @pytest.mark.filterwarnings("ignore:.*symmetric and normalized space")  # physical units by design

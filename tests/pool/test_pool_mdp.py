@@ -22,7 +22,7 @@ from neurorl.pool.participants import (
     simulate_study,
     stroke_displacement,
 )
-from neurorl.pool.physics import BallPhysics
+from neurorl.pool.table import BallPhysics
 
 SPECS = [(40 + k % 7, 100.0 + 3 * k, 2.0 + 0.5 * k, k % 2 == 0) for k in range(10)]
 
@@ -185,7 +185,8 @@ def test_hit_needs_the_cue_tip_at_the_ball():
 def test_state_to_simulator_round_trip(small_study, tmp_path):
     """An agent-facing check: a recorded shot, replayed from its MDP state, gives its outcome."""
     from neurorl.pool.mdp import cue_speed_before_hit, layout_from_observation
-    from neurorl.pool.physics import Layout, execute_action
+    from neurorl.pool.shots import execute_action
+    from neurorl.pool.table import Layout
 
     frame, truth = small_study
     path = write_recordings(frame, tmp_path / "r.parquet", {"sample_rate_hz": RATE})

@@ -8,7 +8,8 @@ from neurorl.pool.participants import (
     draw_participants,
     simulate_study,
 )
-from neurorl.pool.physics import Layout, shoot
+from neurorl.pool.shots import shoot
+from neurorl.pool.table import Layout
 
 N_PEOPLE = 20
 

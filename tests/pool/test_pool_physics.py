@@ -3,15 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from neurorl.pool.physics import (
-    BallPhysics,
-    Layout,
-    Table,
-    execute_action,
-    shoot,
-    simulate,
-    strike,
-)
+from neurorl.pool.events import simulate
+from neurorl.pool.shots import execute_action, shoot, strike
+from neurorl.pool.table import BallPhysics, Layout, Table
 
 PHYS = BallPhysics()
 MU_G = PHYS.mu_slide * PHYS.gravity

@@ -67,7 +67,8 @@ def train(
     import torch
 
     from neurorl.offline.cql import CQLConfig
-    from neurorl.offline.dataset import DatasetValidationError, OfflineDataset
+    from neurorl.offline.dataset import OfflineDataset
+    from neurorl.offline.episodes import DatasetValidationError
     from neurorl.offline.td3_bc import TD3BCConfig
     from neurorl.offline.training import TrainConfig, Trainer
 
@@ -121,7 +122,8 @@ def evaluate(
     import torch
 
     from neurorl.offline import ope
-    from neurorl.offline.dataset import DatasetValidationError, OfflineDataset
+    from neurorl.offline.dataset import OfflineDataset
+    from neurorl.offline.episodes import DatasetValidationError
     from neurorl.offline.policy import SavedPolicy
     from neurorl.offline.training import rollout_returns
 

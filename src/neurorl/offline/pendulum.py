@@ -26,7 +26,8 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from neurorl.offline.dataset import Episode, OfflineDataset
+from neurorl.offline.dataset import OfflineDataset
+from neurorl.offline.episodes import Episode
 
 ENV_ID = "Pendulum-v1"
 Quality = Literal["medium", "random"]

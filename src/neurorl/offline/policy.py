@@ -6,7 +6,7 @@ A policy file (``policy.pt``) is a plain ``torch.save`` dictionary of tensors, l
     format       "neurorl.offline.policy/1"
     kind         "deterministic" (TD3+BC: a = tanh(f(s))) or "tanh_gaussian" (CQL-SAC: mean, log std)
     layers       [[weight (out, in), bias (out,)], ...]  ReLU between layers, none after the last
-    normalizer   state shift/scale and action low/high (see neurorl.offline.dataset.Normalizer)
+    normalizer   state shift/scale and action low/high (see neurorl.offline.normalization.Normalizer)
     metadata     algorithm, training steps, dataset summary
 
 The forward pass is: ``x = (s - shift) / scale``; the MLP; for ``tanh_gaussian`` keep the first
@@ -26,7 +26,7 @@ import torch
 from numpy.typing import NDArray
 from torch import nn
 
-from neurorl.offline.dataset import Normalizer
+from neurorl.offline.normalization import Normalizer
 
 FORMAT = "neurorl.offline.policy/1"
 

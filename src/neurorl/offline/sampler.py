@@ -13,7 +13,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from neurorl.offline.dataset import Transitions
+from neurorl.offline.episodes import Transitions
 
 
 class Batch(NamedTuple):

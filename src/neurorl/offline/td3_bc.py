@@ -17,7 +17,7 @@ Actor, every ``policy_freq`` critic steps (report Eq. 3.18, Listing 4.2):
 
 Targets are soft-updated with rate :math:`\tau` on actor steps only. With :math:`\alpha = 0` the
 actor loss is pure behaviour cloning. Actions live in [-1, 1] (the dataset's actions are mapped
-there by :class:`~neurorl.offline.dataset.Normalizer`), so the noise scales are absolute.
+there by :class:`~neurorl.offline.normalization.Normalizer`), so the noise scales are absolute.
 Deviation from the report: no learning-rate scheduler (its schedule is not given).
 """
 

@@ -33,12 +33,13 @@ from typing import Any, Literal
 import numpy as np
 import torch
 
+from neurorl.core.io import now_iso, update_manifest, write_json
 from neurorl.offline.cql import CQL, CQLConfig
-from neurorl.offline.dataset import Normalizer, OfflineDataset, normalized_transitions
+from neurorl.offline.dataset import OfflineDataset
+from neurorl.offline.normalization import Normalizer, normalized_transitions
 from neurorl.offline.policy import SavedPolicy, export_policy
 from neurorl.offline.sampler import TransitionSampler
 from neurorl.offline.td3_bc import TD3BC, TD3BCConfig
-from neurorl.runner.results import ResultsDir, now_iso, write_json
 
 Algo = Literal["td3bc", "cql"]
 Agent = TD3BC | CQL
@@ -235,7 +236,9 @@ class Trainer:
         }
         write_json(self.out / "config.json", payload)  # atomic
         # versions, git revision, command line and seed beside the results, as for every run
-        ResultsDir(self.out).write_manifest(seed=self.seed, algo=self.algo, started=now_iso())
+        update_manifest(
+            self.out / "manifest.json", seed=self.seed, algo=self.algo, started=now_iso()
+        )
 
     # ------------------------------------------------------------------ loop
     def train(self, resume: bool = False, callback: Callable[[int], None] | None = None) -> Path:

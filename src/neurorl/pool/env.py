@@ -1,7 +1,7 @@
 """A one-shot Gymnasium environment over the pool shot engine (spec §7.3).
 
 ## Description
-One episode is one shot at the target ball and pocket of a :class:`~neurorl.pool.physics.Layout`
+One episode is one shot at the target ball and pocket of a :class:`~neurorl.pool.table.Layout`
 (default: the report's example state). The agent chooses the cue angle and the cue speed at
 impact; the engine decides whether the target ball is pocketed. An optional visuomotor rotation
 turns the cue-ball trajectory counter-clockwise, as in the study's perturbation blocks.
@@ -44,7 +44,8 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from neurorl.pool.physics import Layout, shoot
+from neurorl.pool.shots import shoot
+from neurorl.pool.table import Layout
 
 ObsType = NDArray[np.float32]
 

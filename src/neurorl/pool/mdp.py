@@ -37,7 +37,7 @@ import numpy as np
 
 from neurorl.offline import Episode, Normalizer, OfflineDataset
 from neurorl.pool.dataset import AXES, VARIABLES, Recordings, trial_arrays
-from neurorl.pool.physics import Layout
+from neurorl.pool.table import Layout
 
 ENV_ID = "neurorl/pool-shot-v0"
 
@@ -326,11 +326,11 @@ def _jsonable(value: Any) -> Any:
 def layout_from_observation(
     observation: np.ndarray, observation_names: Sequence[str], base: Layout | None = None
 ) -> Layout:
-    """The :class:`~neurorl.pool.physics.Layout` of an MDP state (3-D or planar).
+    """The :class:`~neurorl.pool.table.Layout` of an MDP state (3-D or planar).
 
     Cue-ball and target-ball positions come from the state; the target pocket is the pocket of
     ``base.table`` nearest to ``cornerpos``. For agents (issue 10): combine with
-    :func:`neurorl.pool.physics.execute_action` to score an (angle, speed) action from a state.
+    :func:`neurorl.pool.shots.execute_action` to score an (angle, speed) action from a state.
     """
     base = base or Layout()
     index = {name: i for i, name in enumerate(observation_names)}
@@ -362,7 +362,7 @@ def cue_speed_before_hit(
     """Cue-tip speed along the cue (m/s) between steps ``hit_step - 2`` and ``hit_step - 1`` of a window.
 
     The last interval wholly before the contact: an estimate of the impact speed :math:`V_0` for
-    :func:`neurorl.pool.physics.execute_action` (the cue still accelerates, so it is a slight
+    :func:`neurorl.pool.shots.execute_action` (the cue still accelerates, so it is a slight
     under-estimate).
     """
     index = {name: i for i, name in enumerate(observation_names)}

@@ -28,7 +28,7 @@ between two feedback groups:
 
 Every participant also has motor noise (angle SD, speed CV), an aim bias and a preferred cue speed;
 all parameters are drawn per participant from the population distributions in
-:class:`StudyConfig`. The outcome of every shot is decided by :mod:`neurorl.pool.physics`.
+:class:`StudyConfig`. The outcome of every shot is decided by :mod:`neurorl.pool.shots`.
 
 Assumptions (not given by the report): the learners use their group's feedback in every block
 (the study showed full vision in baseline; the simulated learners ignore the extra information);
@@ -44,7 +44,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from neurorl.pool.physics import Layout, ShotOutcome, shoot
+from neurorl.pool.shots import ShotOutcome, shoot
+from neurorl.pool.table import Layout
 
 GROUPS = ("error", "reward")
 

@@ -22,7 +22,7 @@ from neurorl.offline import Normalizer, OfflineDataset
 from neurorl.pool.dataset import Recordings, load_recordings
 from neurorl.pool.mdp import MDPConfig, build_mdp, layout_from_observation
 from neurorl.pool.participants import RecorderConfig, StudyConfig, generate_study
-from neurorl.pool.physics import Layout
+from neurorl.pool.table import Layout
 
 BASELINE_BLOCKS = (1, 2, 3)
 """Blocks before the rotation (report §3.2)."""
