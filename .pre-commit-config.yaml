@@ -21,3 +21,9 @@ repos:
         language: system
         pass_filenames: false
         files: ^src/
+      - id: import-direction
+        name: lint-imports (the layers of .importlinter)
+        entry: .venv/bin/lint-imports --no-cache
+        language: system
+        pass_filenames: false
+        files: ^src/

@@ -25,13 +25,14 @@ demo: setup
 lint: setup
 	$(BIN)/ruff check src tests benchmarks examples tools docs/_ext
 	$(BIN)/ruff format --check src tests benchmarks examples tools docs/_ext
+	$(BIN)/lint-imports --no-cache
 
 typecheck: setup
 	$(BIN)/mypy
 
 test: setup lint typecheck
 	$(BIN)/pytest -m "not slow" -n 2 -q
-	$(BIN)/pytest --doctest-modules src/neurorl -q -p no:cacheprovider
+	$(BIN)/pytest --doctest-modules src/neurorl --doctest-glob="*.md" docs/compose.md -q -p no:cacheprovider
 	$(MAKE) --no-print-directory docs check-wheel
 
 # The documentation site (MkDocs + Material, API reference from the docstrings): site/index.html.

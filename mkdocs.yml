@@ -93,6 +93,7 @@ plugins:
 nav:
   - Home: index.md
   - Guides:
+      - Compose your own agent: compose.md
       - Data and its origins: data.md
       - Robot data to MDPs: robot.md
       - Replay and planning: replay.md
@@ -106,6 +107,7 @@ nav:
       - "Pool offline RL": experiments/pool-offline-rl.md
   - API reference:
       - api/index.md
+      - neurorl.core: api/core.md
       - neurorl.rules: api/rules.md
       - neurorl.envs: api/envs.md
       - neurorl.agents: api/agents.md

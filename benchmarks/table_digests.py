@@ -26,11 +26,11 @@ from pathlib import Path
 os.environ.setdefault("MPLBACKEND", "Agg")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import pandas as pd  # noqa: E402
+import pandas as pd
 
-from neurorl.experiments.registry import discover  # noqa: E402
-from neurorl.runner.executors import SerialExecutor  # noqa: E402
-from neurorl.runner.run import run_experiment  # noqa: E402
+from neurorl.runner.executors import SerialExecutor
+from neurorl.runner.registry import discover
+from neurorl.runner.run import run_experiment
 
 CLOCK_MARKERS = ("seconds", "time_s", "wall")
 """Substrings of column names that hold wall-clock measurements (not digested)."""

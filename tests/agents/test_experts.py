@@ -272,7 +272,7 @@ def test_mf_replay_stops_where_the_replay_layer_activation_decay_stops() -> None
 
 
 def test_experts_act_alone_behind_the_agent_protocol() -> None:
-    from neurorl.agents.protocol import Agent
+    from neurorl.core.protocols import Agent
     from neurorl.envs import corridor
     from neurorl.runner.loop import run_episode
 

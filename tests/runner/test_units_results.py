@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from neurorl.runner.results import ResultsDir, append_jsonl, read_jsonl, write_parquet
+from neurorl.core.io import append_jsonl, read_jsonl, write_parquet
+from neurorl.runner.results import ResultsDir
 from neurorl.runner.units import Unit, unit_seed_sequence
 
 

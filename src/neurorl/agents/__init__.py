@@ -1,6 +1,5 @@
 """Agents behind one protocol (:class:`Agent`): model-free tabular agents, replay agents."""
 
-from neurorl.agents.protocol import Agent, Planner
 from neurorl.agents.replay_agents import (
     DynaQAgent,
     DynaQConfig,
@@ -10,6 +9,7 @@ from neurorl.agents.replay_agents import (
     QReplayConfig,
 )
 from neurorl.agents.tabular import TabularAgent, TabularAgentConfig
+from neurorl.core.protocols import Agent, Planner
 
 __all__ = [
     "Agent",

@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from neurorl.analysis.massi2022_figures import save_figure
-from neurorl.experiments.registry import Claim
+from neurorl.runner.registry import Claim
 from neurorl.runner.results import ResultsDir
 
 LABELS = {

@@ -24,9 +24,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from neurorl.experiments.registry import Claim
+from neurorl.core.io import write_json
 from neurorl.pool.analysis import ADAPTATION_MODELS
-from neurorl.runner.results import ResultsDir, write_json
+from neurorl.runner.registry import Claim
+from neurorl.runner.results import ResultsDir
 
 SUMMARY_METRICS = (
     "test_success_rate",

@@ -17,13 +17,13 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from neurorl.experiments.registry import (
+from neurorl.runner.executors import make_executor
+from neurorl.runner.registry import (
     Experiment,
     apply_overrides,
     discover,
     get_experiment,
 )
-from neurorl.runner.executors import make_executor
 from neurorl.runner.results import ResultsDir
 from neurorl.runner.run import RunError, resume_config, run_experiment
 

@@ -1,6 +1,11 @@
-"""Registered experiments; each module registers itself with :func:`register` on import."""
+"""Registered experiments; each module registers itself with :func:`~neurorl.runner.registry.register` on import.
 
-from neurorl.experiments.registry import (
+The registry (:class:`~neurorl.runner.registry.Experiment`, :class:`~neurorl.runner.registry.Claim`,
+:func:`~neurorl.runner.registry.discover`) lives beside the runner, in :mod:`neurorl.runner.registry`;
+its names are re-exported here for convenience.
+"""
+
+from neurorl.runner.registry import (
     EXPERIMENTS,
     Claim,
     Experiment,

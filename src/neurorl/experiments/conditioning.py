@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from neurorl.experiments.registry import Claim, Experiment, register
+from neurorl.runner.registry import Claim, Experiment, register
 from neurorl.runner.results import ResultsDir
 from neurorl.runner.units import Unit
 

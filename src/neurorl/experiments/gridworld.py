@@ -18,8 +18,8 @@ import pandas as pd
 
 from neurorl.agents.tabular import TabularAgent, TabularAgentConfig
 from neurorl.envs.gridworld import LECTURE_GRID, gridworld, shortest_path_length
-from neurorl.experiments.registry import Claim, Experiment, register
 from neurorl.runner.loop import run_episode
+from neurorl.runner.registry import Claim, Experiment, register
 from neurorl.runner.results import ResultsDir
 from neurorl.runner.units import Unit
 

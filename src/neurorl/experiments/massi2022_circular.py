@@ -40,7 +40,7 @@ from neurorl.experiments.massi2022_common import (
     individual_rng,
     simulate,
 )
-from neurorl.experiments.registry import Claim, Experiment, UnitResult, register
+from neurorl.runner.registry import Claim, Experiment, UnitResult, register
 from neurorl.runner.results import ResultsDir
 from neurorl.runner.units import Unit
 

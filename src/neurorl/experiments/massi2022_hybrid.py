@@ -39,7 +39,7 @@ from neurorl.agents.experts import (
 from neurorl.agents.meta_controller import EntropyAndCost, FixedExpert, MetaController
 from neurorl.analysis.massi2022_hybrid import hybrid_claims, plot_hybrid
 from neurorl.data import data_path
-from neurorl.experiments.registry import Experiment, register
+from neurorl.runner.registry import Experiment, register
 from neurorl.runner.units import Unit
 
 FloatArray = NDArray[np.float64]

@@ -7,7 +7,7 @@ impulse force, sparse terminal reward) built from the shot windows around the hi
 first states with the cue's equations of motion up to the hit and scoring the action at the hit
 with the success metric on the cue angle (range and hard range) plus the force threshold
 (Fig. 5.7), and, beyond the report, by executing that action in the shot simulator
-(:mod:`neurorl.pool.physics`, standing in for the report's Unity check, Fig. 5.10). TD3+BC's
+(:mod:`neurorl.pool.shots`, standing in for the report's Unity check, Fig. 5.10). TD3+BC's
 alpha is selected on validation shots held out of the training split
 (:mod:`neurorl.pool_rl.selection`), then the agent is retrained on the whole training split and
 evaluated once on the test split. The learned
@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from neurorl.analysis.pool_offline_rl import claims, plot
-from neurorl.experiments.registry import Experiment, register
+from neurorl.runner.registry import Experiment, register
 from neurorl.runner.units import Unit
 
 ALGORITHMS = ("td3bc", "cql")

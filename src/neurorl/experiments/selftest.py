@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from neurorl.experiments.registry import Experiment, register
+from neurorl.runner.registry import Experiment, register
 from neurorl.runner.results import ResultsDir
 from neurorl.runner.units import Unit
 

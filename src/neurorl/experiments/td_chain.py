@@ -24,8 +24,8 @@ import numpy as np
 import pandas as pd
 
 from neurorl.envs.diagnostic import chain
-from neurorl.experiments.registry import Claim, Experiment, register
 from neurorl.rules.td import td0_update
+from neurorl.runner.registry import Claim, Experiment, register
 from neurorl.runner.results import ResultsDir
 from neurorl.runner.units import Unit
 

@@ -36,7 +36,7 @@ angle is the cue angle at the contact (the equations above turn the cue to it), 
 and the agents alike.
 
 **Simulator execution** (the report's Unity check, Figs 5.9-5.10, replaced by
-:func:`neurorl.pool.physics.execute_action`): the hitting action's angle and the rolled-out cue
+:func:`neurorl.pool.shots.execute_action`): the hitting action's angle and the rolled-out cue
 speed at :math:`t_h - 1` (the last interval wholly before the contact) are struck in the shot
 simulator, which says whether the target ball is pocketed.
 

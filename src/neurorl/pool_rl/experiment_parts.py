@@ -15,7 +15,8 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from neurorl.offline import Normalizer, OfflineDataset, normalized_transitions
-from neurorl.pool.physics import Layout, execute_action
+from neurorl.pool.shots import execute_action
+from neurorl.pool.table import Layout
 from neurorl.pool_rl.agent import TrainedAgent, build_algorithm
 from neurorl.pool_rl.evaluation import (
     CueColumns,

@@ -29,14 +29,8 @@ Usage, one phase of backward replay (the strategy updates ``values`` in place)::
     cost = strategy.replay(values, rng, SumDeltaBelow(0.001, measure="table"), budget=None)
 """
 
-from neurorl.replay.base import (
-    NO_REPLAY,
-    ReplayCost,
-    ReplayStrategy,
-    StopCriterion,
-    Transition,
-    ValueTable,
-)
+from neurorl.core.protocols import ReplayStrategy, StopCriterion
+from neurorl.core.types import NO_REPLAY, ReplayCost, Transition, ValueTable
 from neurorl.replay.config import StopConfig, StopKind, build_stop
 from neurorl.replay.memory import EpisodicMemory
 from neurorl.replay.model_based import DynaPlanning, PrioritizedSweeping, ValueIterationSweep

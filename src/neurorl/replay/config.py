@@ -17,8 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from neurorl.core.protocols import StopCriterion
 from neurorl.models.world import WorldModel
-from neurorl.replay.base import StopCriterion
 from neurorl.replay.stopping import (
     ActivationDecay,
     AnyOf,

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 from collections import deque
 
-from neurorl.replay.base import Transition, check_transition
+from neurorl.core.types import Transition
+from neurorl.replay.base import check_transition
 
 
 class EpisodicMemory:
-    """FIFO memory of :class:`~neurorl.replay.base.Transition` with capacity ``N``.
+    """FIFO memory of :class:`~neurorl.core.types.Transition` with capacity ``N``.
 
     Args:
         capacity: maximum number of transitions ``N`` (>= 1).

@@ -21,16 +21,10 @@ from typing import Literal
 
 import numpy as np
 
+from neurorl.core.protocols import StopCriterion
+from neurorl.core.types import ReplayCost, Transition, ValueTable
 from neurorl.models.world import WorldModel
-from neurorl.replay.base import (
-    ReplayCost,
-    StopCriterion,
-    Transition,
-    ValueTable,
-    queue_loop,
-    run_phase,
-    sweep_loop,
-)
+from neurorl.replay.base import queue_loop, run_phase, sweep_loop
 from neurorl.replay.model_free import check_rates
 from neurorl.replay.priority import FullPolicy, PriorityBuffer, TieOrder
 from neurorl.replay.stopping import check_epsilon

@@ -26,16 +26,9 @@ from typing import Literal
 
 import numpy as np
 
-from neurorl.replay.base import (
-    PhaseResult,
-    ReplayCost,
-    StopCriterion,
-    Transition,
-    ValueTable,
-    check_transition,
-    queue_loop,
-    run_phase,
-)
+from neurorl.core.protocols import StopCriterion
+from neurorl.core.types import ReplayCost, Transition, ValueTable
+from neurorl.replay.base import PhaseResult, check_transition, queue_loop, run_phase
 from neurorl.replay.memory import EpisodicMemory
 from neurorl.replay.priority import FullPolicy, PriorityBuffer, TieOrder
 

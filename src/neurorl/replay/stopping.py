@@ -1,6 +1,6 @@
 r"""Stop criteria for replay and planning phases (Massi et al. 2022 §2.1, §3.1.1, §4.1).
 
-Each criterion implements :class:`~neurorl.replay.base.StopCriterion`; combine several with
+Each criterion implements :class:`~neurorl.core.protocols.StopCriterion`; combine several with
 :class:`AnyOf`; the *budget* (maximum number of backups) is a separate argument of
 ``ReplayStrategy.replay`` and is never exceeded.
 
@@ -27,8 +27,9 @@ from typing import Literal
 
 import numpy as np
 
+from neurorl.core.protocols import StopCriterion
+from neurorl.core.types import ValueTable
 from neurorl.models.world import WorldModel
-from neurorl.replay.base import StopCriterion, ValueTable
 
 Measure = Literal["abs", "signed", "table"]
 Window = Literal["pass"] | int

@@ -57,7 +57,7 @@ UnitOutcome = UnitSuccess | UnitFailure
 def run_unit_task(task: UnitTask) -> UnitOutcome:
     """Run one unit (in whatever process this is) and capture its outcome."""
     # Imported here so that worker processes (spawned, or Dask workers) register experiments.
-    from neurorl.experiments.registry import config_from_dict, get_experiment
+    from neurorl.runner.registry import config_from_dict, get_experiment
 
     start = time.perf_counter()
     try:

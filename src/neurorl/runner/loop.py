@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import gymnasium as gym
 import numpy as np
 
-from neurorl.agents.protocol import Agent
+from neurorl.core.protocols import Agent
 
 
 @dataclass(frozen=True)

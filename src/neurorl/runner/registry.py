@@ -81,6 +81,8 @@ class Experiment:
 
 
 EXPERIMENTS: dict[str, Experiment] = {}
+EXPERIMENT_PACKAGES: tuple[str, ...] = ("neurorl.experiments",)
+"""Packages whose modules register experiments on import (walked by :func:`discover`)."""
 _DISCOVERED = False
 
 
@@ -95,13 +97,18 @@ def register(experiment: Experiment) -> Experiment:
 
 
 def discover() -> dict[str, Experiment]:
-    """Import every module of :mod:`neurorl.experiments` so that they register themselves."""
+    """Import every module of the :data:`EXPERIMENT_PACKAGES` so that they register themselves.
+
+    The packages are imported by name: the runner sits below the experiments it runs and never
+    imports them statically (``make test`` checks the direction of imports).
+    """
     global _DISCOVERED
     if not _DISCOVERED:
-        # Walk the package once per process: workers call this for every unit they run.
-        package = importlib.import_module("neurorl.experiments")
-        for info in pkgutil.walk_packages(package.__path__, prefix="neurorl.experiments."):
-            importlib.import_module(info.name)
+        # Walk the packages once per process: workers call this for every unit they run.
+        for name in EXPERIMENT_PACKAGES:
+            package = importlib.import_module(name)
+            for info in pkgutil.walk_packages(package.__path__, prefix=f"{name}."):
+                importlib.import_module(info.name)
         _DISCOVERED = True
     return EXPERIMENTS
 

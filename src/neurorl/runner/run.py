@@ -12,12 +12,7 @@ from typing import Any
 import pandas as pd
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from neurorl.experiments.registry import (
-    Experiment,
-    config_from_dict,
-    config_to_dict,
-    get_experiment,
-)
+from neurorl.core.io import append_jsonl, now_iso, write_json, write_parquet
 from neurorl.runner.executors import (
     Executor,
     SerialExecutor,
@@ -25,13 +20,13 @@ from neurorl.runner.executors import (
     UnitOutcome,
     UnitTask,
 )
-from neurorl.runner.results import (
-    ResultsDir,
-    append_jsonl,
-    now_iso,
-    write_json,
-    write_parquet,
+from neurorl.runner.registry import (
+    Experiment,
+    config_from_dict,
+    config_to_dict,
+    get_experiment,
 )
+from neurorl.runner.results import ResultsDir
 from neurorl.runner.units import Unit
 
 log = logging.getLogger("neurorl.run")
