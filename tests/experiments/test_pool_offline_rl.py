@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 import torch
 
-from neurorl.experiments.pool_offline_rl import PoolOfflineRLConfig
+from neurorl.pool_rl.config import PoolOfflineRLConfig
 from neurorl.pool_rl.evaluation import (
     CueColumns,
     GaussianBehaviour,
@@ -296,12 +296,12 @@ def _small_selection_config(**overrides):
 
 def test_validation_split_holds_out_training_shots_only():
     pytest.importorskip("neurorl.offline.td3_bc")
-    from neurorl.pool_rl import experiment_parts as parts
+    from neurorl.pool_rl.components import build_study
     from neurorl.pool_rl.selection import select_td3bc_alpha, shot_keys, validation_split
     from neurorl.pool_rl.study import select
 
     config = _small_selection_config()
-    study = parts.build_study(config, 3)
+    study = build_study(config, 3)
     train_keys = set(shot_keys(select(study.dataset, "train")))
     test_keys = set(shot_keys(select(study.dataset, "test")))
     assert train_keys and test_keys and not train_keys & test_keys
@@ -329,12 +329,13 @@ def test_validation_split_holds_out_training_shots_only():
 def test_selected_alpha_is_the_argmax_of_the_table(monkeypatch):
     from neurorl.pool_rl import experiment_parts as parts
     from neurorl.pool_rl import selection
+    from neurorl.pool_rl.components import build_study
 
     monkeypatch.setattr(selection, "_CACHE", {})  # the fake scores must not leak into other tests
     scores = {0.0: 0.30, 0.2: 0.55, 0.5: 0.55, 2.5: 0.10}  # tie: the first in grid order wins
     monkeypatch.setattr(selection, "validation_success", lambda cfg, *args: scores[cfg.td3bc_alpha])
     config = _small_selection_config(td3bc_alpha_grid=(0.0, 0.2, 0.5, 2.5))
-    study = parts.build_study(config, 5)
+    study = build_study(config, 5)
     chosen = selection.select_td3bc_alpha(config, study, 5)
     assert chosen.alpha == 0.2
     assert chosen.table["validation_success_rate"].tolist() == [0.30, 0.55, 0.55, 0.10]

@@ -14,96 +14,33 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from neurorl.offline import Normalizer, OfflineDataset, normalized_transitions
-from neurorl.pool.shots import execute_action
-from neurorl.pool.table import Layout
-from neurorl.pool_rl.agent import TrainedAgent, build_algorithm
+from neurorl.offline import OfflineDataset, normalized_transitions
+from neurorl.pool_rl.agent import TrainedAgent
+from neurorl.pool_rl.components import (
+    Evaluator,
+    criterion,
+    hit_step,
+    new_agent,
+    recorded_speeds,
+    schedule,
+    simulate,
+)
+from neurorl.pool_rl.config import PoolOfflineRLConfig
 from neurorl.pool_rl.evaluation import (
     CueColumns,
     GaussianBehaviour,
     RolloutResult,
-    SuccessCriterion,
-    fit_success_criterion,
-    initial_cue_speed,
-    rollout_policy,
     shot_level_wis,
 )
-from neurorl.pool_rl.study import BASELINE_BLOCKS, StudyData, WindowArrays, select, study_data
-from neurorl.pool_rl.training import Schedule, train
+from neurorl.pool_rl.selection import select_td3bc_alpha
+from neurorl.pool_rl.study import BASELINE_BLOCKS, StudyData, WindowArrays, select
+from neurorl.pool_rl.training import train
 
 FloatArray = NDArray[np.float64]
 
 
-def build_study(config: Any, run_seed: int) -> StudyData:
-    """The study of a config (simulated from ``run_seed`` unless ``config.data`` is set)."""
-    return study_data(
-        config.data,
-        config.window,
-        config.dims,
-        config.n_participants,
-        config.trials_per_block,
-        config.failure_reward,
-        run_seed,
-    )
-
-
-def criterion(config: Any, study: StudyData) -> SuccessCriterion:
-    """The success metric fitted on the successful unperturbed *training* shots."""
-    train = WindowArrays.of(select(study.dataset, "train", unperturbed=True))
-    n = hit_step(study)
-    return fit_success_criterion(
-        train.actions[:, n, 0],
-        train.actions[:, n, 1],
-        train.success,
-        config.range_quantiles,
-        config.hard_quantiles,
-        config.force_quantile,
-    )
-
-
-def recorded_speeds(windows: WindowArrays, cue: CueColumns, sample_rate: float) -> FloatArray:
-    """``(N, T + 1)`` recorded cue-tip speed along the cue, ``V_t`` (``V_0`` from the actions)."""
-    front, direction = list(cue.front), list(cue.direction)
-    step = np.diff(windows.observations[:, :, front], axis=1) * sample_rate
-    unit = windows.observations[:, 1:, direction]
-    unit = unit / np.linalg.norm(unit, axis=-1, keepdims=True)
-    later = np.einsum("nti,nti->nt", step, unit)
-    first = initial_cue_speed(windows.observations, windows.actions, cue, sample_rate)
-    out: FloatArray = np.concatenate([first[:, None], later], axis=1)
-    return out
-
-
-def hit_step(study: StudyData) -> int:
-    """Window index of the hitting action: the last sample before the contact, ``t_h - 1``.
-
-    The sample ``t_h`` is the first one after the contact (``neurorl.pool.mdp``): the balls
-    already move there and the outcome is decided, so the action that makes the shot is the one
-    taken at ``t_h - 1``; its angle is the cue angle at the contact (module docstring of
-    :mod:`neurorl.pool_rl.evaluation`), and the cue speed at ``t_h - 1`` is the strike speed.
-    """
-    if study.mdp.n_before < 2:
-        raise ValueError(
-            f"the window needs >= 2 samples before the hit, got n_before={study.mdp.n_before}"
-        )
-    return study.mdp.n_before - 1
-
-
-def simulate(
-    layout: Layout, theta: FloatArray, speed: FloatArray, rotation: FloatArray
-) -> NDArray[np.bool_]:
-    """Execute each (angle, speed) in the shot simulator under its rotation; pocketed or not."""
-    speeds = np.clip(speed, 0.05, 8.0)  # the simulator needs a forward strike of sane speed
-    return np.array(
-        [
-            execute_action(layout, float(t), float(v), float(r))
-            for t, v, r in zip(theta, speeds, rotation, strict=True)
-        ],
-        dtype=bool,
-    )
-
-
 # ---------------------------------------------------------------------- humans
-def human_tables(config: Any, study: StudyData) -> dict[str, pd.DataFrame]:
+def human_tables(config: PoolOfflineRLConfig, study: StudyData) -> dict[str, pd.DataFrame]:
     """The humans on the test shots (recorded, metric, simulator), the criterion, their curves."""
     crit = criterion(config, study)
     test = WindowArrays.of(select(study.dataset, "test", unperturbed=True))
@@ -166,112 +103,21 @@ def human_curves(study: StudyData) -> pd.DataFrame:
 
 
 # ---------------------------------------------------------------------- agents
-class Evaluator:
-    """Rolls an agent out on test windows and scores the action at the hit (Figs 5.7, 5.10)."""
-
-    def __init__(
-        self, study: StudyData, windows: WindowArrays, crit: SuccessCriterion, n_sim: int, seed: int
-    ) -> None:
-        self.study, self.windows, self.crit = study, windows, crit
-        self.cue = CueColumns.from_names(study.dataset.observation_names)
-        self.v0 = initial_cue_speed(
-            windows.observations, windows.actions, self.cue, study.sample_rate, study.mdp.cue_mass
-        )
-        rng = np.random.default_rng(seed)
-        size = min(n_sim, len(windows.success))
-        self.sim_subset = np.sort(rng.choice(len(windows.success), size=size, replace=False))
-
-    def rollout(self, agent: TrainedAgent) -> RolloutResult:
-        """The agent's rollouts from every test window's first state."""
-        mdp = self.study.mdp
-        return rollout_policy(
-            agent,
-            self.windows.observations,
-            self.v0,
-            self.cue,
-            hit_step(self.study),
-            self.study.sample_rate,
-            mdp.cue_mass,
-        )
-
-    def simulator(
-        self, result: RolloutResult, subset: NDArray[np.int64] | None = None
-    ) -> NDArray[np.bool_]:
-        """Execute the hitting actions (of ``subset``) in the simulator."""
-        index = np.arange(len(self.windows.success)) if subset is None else subset
-        speed = result.strike_speed
-        return simulate(
-            self.study.layout,
-            result.hit_actions[index, 0],
-            speed[index],
-            self.windows.rotation[index],
-        )
-
-    def __call__(self, agent: TrainedAgent) -> dict[str, float]:
-        """Rates over the test shots (metric, hard) and the simulator subset; mean angles."""
-        result = self.rollout(agent)
-        theta, force = result.hit_actions[:, 0], result.hit_actions[:, 1]
-        return {
-            "test_success_rate": float(self.crit.success(theta, force).mean()),
-            "hard_range_success_rate": float(self.crit.success(theta, force, hard=True).mean()),
-            "simulator_success_rate": float(self.simulator(result, self.sim_subset).mean()),
-            "theta_hit_mean": float(theta.mean()),
-            "cue_ball_angle_mean": float(np.mean(theta + self.windows.rotation)),
-            "force_hit_mean": float(force.mean()),
-        }
-
-
-def new_agent(
-    config: Any, study: StudyData, algo: str, train_ds: OfflineDataset, seed: int
-) -> tuple[TrainedAgent, Any]:
-    """A fresh agent with its normaliser (fitted on ``train_ds``) and its mini-batch sampler."""
-    from neurorl.offline.sampler import TransitionSampler
-
-    norm = Normalizer.fit(train_ds, state_kind=config.state_scaler)
-    algorithm = build_algorithm(
-        algo,
-        train_ds.observation_dim,
-        tuple(config.hidden),
-        config.batch_size,
-        seed,
-        config.learning_rate,
-        config.tau,
-        config.cql_action_samples,
-        config.td3bc_alpha,
-    )
-    sampler = TransitionSampler(normalized_transitions(train_ds, norm), seed + 7)
-    return TrainedAgent(algorithm, norm), sampler
-
-
-def schedule(config: Any, n_steps: int, eval_every: int) -> Schedule:
-    """The training schedule of a config."""
-    return Schedule(
-        n_steps,
-        config.batch_size,
-        max(1, min(50, n_steps // 20)),
-        eval_every,
-        config.lr_decay_every,
-        config.lr_decay,
-    )
-
-
 def with_selected_alpha(
-    config: Any, study: StudyData, algo: str, run_seed: int
-) -> tuple[Any, pd.DataFrame | None]:
+    config: PoolOfflineRLConfig, study: StudyData, algo: str, run_seed: int
+) -> tuple[PoolOfflineRLConfig, pd.DataFrame | None]:
     """``config`` with TD3+BC's alpha selected on held-out training shots, and the table.
 
     Unchanged (and no table) for CQL or when the grid has fewer than two values.
     """
     if algo != "td3bc" or not config.selects_td3bc_alpha:
         return config, None
-    from neurorl.pool_rl.selection import select_td3bc_alpha
-
     chosen = select_td3bc_alpha(config, study, run_seed)
     return dataclasses.replace(config, td3bc_alpha=chosen.alpha), chosen.table
 
 
 def agent_tables(
-    config: Any, study: StudyData, algo: str, seed: int, run_seed: int = 0
+    config: PoolOfflineRLConfig, study: StudyData, algo: str, seed: int, run_seed: int = 0
 ) -> dict[str, pd.DataFrame]:
     """Train one algorithm on the unperturbed training shots; evaluate on the test shots.
 
@@ -336,7 +182,7 @@ def agent_tables(
 
 
 def ope_table(
-    config: Any,
+    config: PoolOfflineRLConfig,
     study: StudyData,
     agent: TrainedAgent,
     splits: tuple[OfflineDataset, OfflineDataset],
@@ -443,7 +289,7 @@ def perturbed_blocks(data: OfflineDataset) -> tuple[int, ...]:
 
 
 def adaptation_tables(
-    config: Any, study: StudyData, algo: str, seed: int, run_seed: int = 0
+    config: PoolOfflineRLConfig, study: StudyData, algo: str, seed: int, run_seed: int = 0
 ) -> dict[str, pd.DataFrame]:
     """Train on the baseline blocks, continue on the rotation blocks; the agent's curve.
 

@@ -33,7 +33,8 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from neurorl.offline import OfflineDataset
-from neurorl.pool_rl.experiment_parts import Evaluator, criterion, new_agent, schedule
+from neurorl.pool_rl.components import Evaluator, criterion, new_agent, schedule
+from neurorl.pool_rl.config import PoolOfflineRLConfig
 from neurorl.pool_rl.study import StudyData, WindowArrays, select
 from neurorl.pool_rl.training import train
 
@@ -99,7 +100,11 @@ def selection_seeds(run_seed: int) -> tuple[int, int]:
 
 
 def validation_success(
-    config: Any, study: StudyData, fit: OfflineDataset, validation: Evaluator, seed: int
+    config: PoolOfflineRLConfig,
+    study: StudyData,
+    fit: OfflineDataset,
+    validation: Evaluator,
+    seed: int,
 ) -> float:
     """Train TD3+BC with ``config`` on ``fit``; its metric success rate on ``validation``."""
     agent, sampler = new_agent(config, study, "td3bc", fit, seed)
@@ -114,7 +119,9 @@ def validation_success(
 _CACHE: dict[tuple[Any, int], AlphaSelection] = {}
 
 
-def select_td3bc_alpha(config: Any, study: StudyData, run_seed: int) -> AlphaSelection:
+def select_td3bc_alpha(
+    config: PoolOfflineRLConfig, study: StudyData, run_seed: int
+) -> AlphaSelection:
     """Select ``td3bc_alpha`` from ``config.td3bc_alpha_grid`` on held-out training shots."""
     key = (config, run_seed)
     if key in _CACHE:
