@@ -39,6 +39,15 @@ test: setup lint typecheck
 docs: setup
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
 
+# The HTML report in a real browser: headless Chromium screenshots a fresh lectures --quick
+# report and checks its claims against report.md (installs Debian's chromium when missing).
+report-check: setup
+	test -x /usr/bin/chromium || (apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium)
+	rm -rf results/report-check
+	$(BIN)/neurorl reproduce lectures --quick --out results/report-check/lectures
+	$(BIN)/python tools/screenshot_report.py results/report-check/lectures/report.html results/report-check/lectures/report.png
+	@echo "screenshot: results/report-check/lectures/report.png"
+
 # Build the wheel, install it into a fresh venv and run it from a folder outside the checkout.
 check-wheel: setup
 	$(BIN)/python tools/check_wheel.py

@@ -19,14 +19,15 @@ import tempfile
 import time
 from pathlib import Path
 
-from neurorl.analysis.report import reproduce_all
+from neurorl.analysis.report import write_report
 from neurorl.runner.executors import ProcessExecutor, SerialExecutor
+from neurorl.runner.reproduce import run_reproduction
 from neurorl.runner.results import ResultsDir
 
 
 def _timed(target: str, out: Path, quick: bool, factory) -> tuple[float, float]:
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    reproduce_all(target, out, quick=quick, seed=0, executor_factory=factory)
+    write_report(run_reproduction(target, out, quick=quick, seed=0, executor_factory=factory), out)
     return time.perf_counter() - wall0, time.process_time() - cpu0
 
 

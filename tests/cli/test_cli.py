@@ -1,11 +1,14 @@
 """The command line end to end (tier 6: every experiment smoke-runs with --quick)."""
 
 import json
+from collections import Counter
 
 import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
+from neurorl.analysis.report import read_markdown_claims
+from neurorl.analysis.report_html import read_html_claims
 from neurorl.cli.main import app
 from neurorl.experiments import discover
 
@@ -70,6 +73,11 @@ def test_reproduce_lectures_writes_report_with_claims(tmp_path):
     assert "td-chain" in report and "conditioning" in report and "gridworld" in report
     assert "does NOT hold" not in report
     assert "![td_chain.png](td-chain/figures/td_chain.png)" in report
+    # report.html beside it: every claim of report.md with the same verdict, no more
+    claims = read_markdown_claims(report)
+    html = (tmp_path / "report.html").read_text()
+    assert len(claims) >= 5 and Counter(read_html_claims(html)) == Counter(claims)
+    assert 'src="data:image/png;base64,' in html and "td-chain/figures" not in html
     # a second call resumes the finished runs instead of refusing them
     again = runner.invoke(app, ["reproduce", "lectures", "--quick", "--out", str(tmp_path)])
     assert again.exit_code == 0, again.output

@@ -1,102 +1,81 @@
-"""``neurorl reproduce``: run a reproduction's experiments and write ``report.md``.
+"""The reproduction report: ``report.md`` and ``report.html`` from a collected report.
 
-The report shows each figure next to the paper's claim it checks and the number this run
-measured (the experiments' ``claims`` functions read saved tables only).
+Running a reproduction is the runner's work (:func:`neurorl.runner.reproduce.run_reproduction`
+runs the experiments and collects each claim's verdict in a
+:class:`~neurorl.runner.reproduce.Report`); this module only renders what was collected: each
+figure next to the paper's claim it checks and the number the run measured, as ``report.md``
+(:func:`render_markdown`) and as one self-contained page (:func:`write_report`, with
+:func:`neurorl.analysis.report_html.render_html`).
 """
 
 from __future__ import annotations
 
-import json
-from collections.abc import Callable
+import re
 from pathlib import Path
 
-from neurorl.experiments.registry import Experiment, discover
-from neurorl.runner.executors import Executor
-from neurorl.runner.results import ResultsDir, atomic_write_text, now_iso
-from neurorl.runner.run import run_experiment
+from neurorl.analysis.report_html import render_html
+from neurorl.core.io import atomic_write_text
+from neurorl.runner.report_data import Report
 
 
-def reproductions() -> dict[str, list[Experiment]]:
-    """Reproduction name -> its experiments, in run order."""
-    groups: dict[str, list[Experiment]] = {}
-    for exp in discover().values():
-        for name in exp.reproductions:
-            groups.setdefault(name, []).append(exp)
-    for exps in groups.values():
-        exps.sort(key=lambda e: (e.order, e.name))
-    return groups
+def write_report(report: Report, out: Path) -> Path:
+    """Write ``report.md`` and, next to it, ``report.html`` (atomically); return ``report.md``."""
+    path = out / "report.md"
+    atomic_write_text(path, render_markdown(report))
+    atomic_write_text(out / "report.html", render_html(report))
+    return path
 
 
-def reproduce_all(
-    target: str,
-    out: Path,
-    quick: bool,
-    seed: int,
-    executor_factory: Callable[[], Executor],
-) -> Path:
-    """Run (or resume) every experiment of ``target`` under ``out`` and write the report."""
-    sections = [
-        f"# Reproduction: {target}\n",
-        f"Generated {now_iso()} with seed {seed}{' (--quick)' if quick else ''}.\n",
+def render_markdown(report: Report) -> str:
+    """The text of ``report.md``: each figure once, under the first claim it supports."""
+    parts = [
+        f"# Reproduction: {report.target}\n",
+        f"Generated {report.generated} with seed {report.seed}"
+        f"{' (--quick)' if report.quick else ''}.\n",
     ]
-    summary: list[tuple[str, str, str]] = []
-    executor = executor_factory()  # one pool for all experiments: workers start once
-    try:
-        _run_all(target, out, quick, seed, executor, sections, summary)
-    finally:
-        executor.close()
-    table = ["\n## Summary\n", "| experiment | claim | verdict |", "|---|---|---|"]
-    table += [f"| {e} | {c} | {v} |" for e, c, v in summary]
-    report = out / "report.md"
-    atomic_write_text(report, "\n".join(sections + table) + "\n")
-    return report
-
-
-def _run_all(
-    target: str,
-    out: Path,
-    quick: bool,
-    seed: int,
-    executor: Executor,
-    sections: list[str],
-    summary: list[tuple[str, str, str]],
-) -> None:
-    for exp in reproductions()[target]:
-        if quick and not exp.in_quick_reproduction:
-            sections.append(f"\n## {exp.name}\n\nSkipped with --quick (run without it).\n")
+    for section in report.sections:
+        if section.skipped:
+            parts.append(f"\n## {section.name}\n\nSkipped with --quick (run without it).\n")
             continue
-        config = exp.default_config()
-        if quick and exp.quick is not None:
-            config = exp.quick(config)
-        exp_dir = out / exp.name
-        resume = ResultsDir(exp_dir).config_path.exists() and _same_run(exp_dir, exp, config, seed)
-        if not resume and exp_dir.exists() and ResultsDir(exp_dir).finished_units():
-            raise FileExistsError(f"{exp_dir} holds another run; remove it or choose another --out")
-        results = run_experiment(exp, config, exp_dir, seed=seed, executor=executor, resume=resume)
-        sections.append(f"\n## {exp.name}\n\n{exp.description}\n")
-        claims = exp.claims(results) if exp.claims is not None else []
+        parts.append(f"\n## {section.name}\n\n{section.description}\n")
         shown: set[str] = set()
-        for claim in claims:
-            verdict = {True: "holds", False: "does NOT hold", None: "undecided"}[claim.holds]
-            summary.append((exp.name, claim.claim, verdict))
-            sections.append(
-                f"\n**Claim.** {claim.claim}\n\n**Measured.** {claim.measured} (**{verdict}**)\n"
+        for checked in section.claims:
+            claim = checked.claim
+            parts.append(
+                f"\n**Claim.** {claim.claim}\n\n"
+                f"**Measured.** {claim.measured} (**{checked.verdict}**)\n"
             )
             if claim.figure and claim.figure not in shown:
-                # each figure once, under the first claim it supports
                 shown.add(claim.figure)
-                sections.append(f"\n![{claim.figure}]({exp.name}/figures/{claim.figure})\n")
-        for fig in sorted(results.figures_dir.glob("*.png")):
+                parts.append(f"\n![{claim.figure}]({section.name}/figures/{claim.figure})\n")
+        for fig in section.figures:
             if fig.name not in shown:
-                sections.append(f"\n![{fig.name}]({exp.name}/figures/{fig.name})\n")
+                parts.append(f"\n![{fig.name}]({section.name}/figures/{fig.name})\n")
+    table = ["\n## Summary\n", "| experiment | claim | verdict |", "|---|---|---|"]
+    table += [f"| {e} | {c} | {v} |" for e, c, v in report.summary()]
+    return "\n".join(parts + table) + "\n"
 
 
-def _same_run(exp_dir: Path, exp: Experiment, config: object, seed: int) -> bool:
-    from neurorl.experiments.registry import config_to_dict
+_HEADING = re.compile(r"^## (?P<name>.+)$")
+_CLAIM = re.compile(r"^\*\*Claim\.\*\* (?P<claim>.*)$")
+_MEASURED = re.compile(r"^\*\*Measured\.\*\* (?P<measured>.*) \(\*\*(?P<verdict>[^*]+)\*\*\)$")
 
-    saved = ResultsDir(exp_dir).config()
-    return bool(
-        saved.get("experiment") == exp.name
-        and saved.get("seed") == seed
-        and saved.get("config") == json.loads(json.dumps(config_to_dict(config)))
-    )
+
+def read_markdown_claims(text: str) -> list[tuple[str, str, str, str]]:
+    """Read back ``report.md``'s claims as (experiment, claim, measured, verdict), in order.
+
+    For checks that compare ``report.md`` with ``report.html`` (tests, ``tools/``); the Summary
+    table is not read.
+    """
+    rows: list[tuple[str, str, str, str]] = []
+    experiment = ""
+    claim: str | None = None
+    for line in text.splitlines():
+        if heading := _HEADING.match(line):
+            experiment, claim = heading["name"], None
+        elif found := _CLAIM.match(line):
+            claim = found["claim"]
+        elif (measured := _MEASURED.match(line)) and claim is not None:
+            rows.append((experiment, claim, measured["measured"], measured["verdict"]))
+            claim = None
+    return rows

@@ -198,15 +198,16 @@ def reproduce(
     out: Annotated[Path | None, typer.Option(help="output directory")] = None,
     seed: Annotated[int, typer.Option(help="run seed")] = 0,
 ) -> None:
-    """Run every experiment of a reproduction and write ``report.md`` with the figures."""
-    from neurorl.analysis.report import reproduce_all, reproductions
+    """Run every experiment of a reproduction; write ``report.md`` and ``report.html``."""
+    from neurorl.analysis.report import write_report
+    from neurorl.runner.reproduce import reproductions, run_reproduction
 
     available = reproductions()
     if target not in available:
         _fail(f"unknown reproduction {target!r}; valid: {sorted(available)}")
     out = out or Path("results") / target
     try:
-        report = reproduce_all(
+        collected = run_reproduction(
             target,
             out,
             quick=quick,
@@ -216,7 +217,9 @@ def reproduce(
     except (RunError, FileExistsError) as exc:
         _fail(str(exc))
         return
+    report = write_report(collected, out)
     typer.echo(f"report: {report}")
+    typer.echo(f"page: {out / 'report.html'}")
     typer.echo(f"figures: {out}/*/figures/")
 
 
