@@ -2,7 +2,8 @@
 
 A behaviour-preserving change (a refactoring, a speed-up) must leave these digests unchanged:
 ``--write FILE`` records them, ``--check FILE`` recomputes them and lists every table whose
-digest moved. The digest of a table is the SHA-256 of its column names, dtypes and
+digest moved or that is no longer written (exit 1); tables that the recorded file does not know
+(new outputs) are listed but change no recorded result. The digest of a table is the SHA-256 of its column names, dtypes and
 ``pandas.util.hash_pandas_object`` row hashes, so it does not depend on the Parquet writer.
 Wall-clock columns (``*seconds*``, ``*time_s*``) are machine dependent and left out of the digest.
 
@@ -92,10 +93,10 @@ def main() -> None:
         return
     expected = json.loads(args.check.read_text())
     moved = [
-        f"{name}/{table}: {expected.get(name, {}).get(table)} -> {digest}"
+        f"{name}/{table}: {expected[name][table]} -> {digest}"
         for name, tables in digests.items()
         for table, digest in tables.items()
-        if expected.get(name, {}).get(table) != digest
+        if table in expected.get(name, {}) and expected[name][table] != digest
     ]
     moved += [
         f"{name}/{table}: table no longer written"
@@ -103,10 +104,19 @@ def main() -> None:
         for table in expected.get(name, {})
         if table not in digests.get(name, {})
     ]
+    added = [
+        f"{name}/{table}"
+        for name, tables in digests.items()
+        for table in tables
+        if table not in expected.get(name, {})
+    ]
+    if added:  # a new table changes no existing result; it is listed, not counted as a change
+        print("tables not in the recorded digests (new): " + ", ".join(added))
     if moved:
         print("digests moved:\n  " + "\n  ".join(moved))
         sys.exit(1)
-    print(f"all {sum(len(t) for t in digests.values())} table digests unchanged")
+    kept = sum(len(t) for t in digests.values()) - len(added)
+    print(f"all {kept} recorded table digests unchanged")
 
 
 if __name__ == "__main__":
