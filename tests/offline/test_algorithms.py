@@ -292,3 +292,23 @@ def test_config_validation():
         CQLConfig(n_action_samples=0)
     with pytest.raises(ValueError, match="grad_clip"):
         CQLConfig(grad_clip=-1.0)
+
+
+def test_the_one_factory_checks_names_and_fields():
+    from neurorl.offline.algorithms import algorithm_config, build_algorithm, config_from_dict
+    from neurorl.offline.cql import CQL
+    from neurorl.offline.td3_bc import TD3BC, TD3BCConfig
+
+    with pytest.raises(
+        ValueError, match=r"unknown offline algorithm 'sac'; valid: \['cql', 'td3bc'\]"
+    ):
+        algorithm_config("sac")
+    with pytest.raises(ValueError, match=r"TD3BCConfig: unknown field\(s\) \['alpah'\]"):
+        algorithm_config("td3bc", alpah=1.0)
+    config = algorithm_config("td3bc", hidden=(8, 8), alpha=1.5)
+    assert config == TD3BCConfig(hidden=(8, 8), alpha=1.5)
+    assert config_from_dict("td3bc", {"hidden": [8, 8], "alpha": 1.5}) == config
+    assert isinstance(build_algorithm("td3bc", 3, 1, config, seed=0), TD3BC)
+    assert isinstance(build_algorithm("cql", 3, 1, None, seed=0), CQL)
+    with pytest.raises(TypeError, match="cql needs a CQLConfig, got TD3BCConfig"):
+        build_algorithm("cql", 3, 1, config, seed=0)

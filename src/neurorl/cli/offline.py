@@ -66,10 +66,9 @@ def train(
     """Train TD3+BC or CQL-SAC on an offline dataset."""
     import torch
 
-    from neurorl.offline.cql import CQLConfig
+    from neurorl.offline.algorithms import algorithm_config
     from neurorl.offline.dataset import OfflineDataset
     from neurorl.offline.episodes import DatasetValidationError
-    from neurorl.offline.td3_bc import TD3BCConfig
     from neurorl.offline.training import TrainConfig, Trainer
 
     if algo not in ("td3bc", "cql"):
@@ -78,7 +77,7 @@ def train(
     try:
         data = OfflineDataset.load(dataset)
         widths = tuple(int(h) for h in hidden.split(","))
-        algo_config = TD3BCConfig(hidden=widths) if algo == "td3bc" else CQLConfig(hidden=widths)
+        algo_config = algorithm_config(algo, hidden=widths)
         train_config = TrainConfig(
             steps=steps,
             eval_every=eval_every,

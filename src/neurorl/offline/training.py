@@ -34,15 +34,19 @@ import numpy as np
 import torch
 
 from neurorl.core.io import now_iso, update_manifest, write_json
-from neurorl.offline.cql import CQL, CQLConfig
+from neurorl.offline.algorithms import (
+    Algo,
+    OfflineAgent,
+    build_algorithm,
+)
+from neurorl.offline.cql import CQLConfig
 from neurorl.offline.dataset import OfflineDataset
 from neurorl.offline.normalization import Normalizer, normalized_transitions
 from neurorl.offline.policy import SavedPolicy, export_policy
 from neurorl.offline.sampler import TransitionSampler
-from neurorl.offline.td3_bc import TD3BC, TD3BCConfig
+from neurorl.offline.td3_bc import TD3BCConfig
 
-Algo = Literal["td3bc", "cql"]
-Agent = TD3BC | CQL
+Agent = OfflineAgent
 
 
 @dataclass(frozen=True, slots=True)
@@ -90,22 +94,6 @@ class TrainConfig:
             raise ValueError(f"ope_sigma must be > 0, got {self.ope_sigma}")
         if not self.reward_scale > 0:
             raise ValueError(f"reward_scale must be > 0, got {self.reward_scale}")
-
-
-def build_agent(algo: Algo, obs_dim: int, action_dim: int, config: Any, seed: int) -> Agent:
-    """A fresh agent of ``algo`` with ``config`` (TD3BCConfig or CQLConfig)."""
-    if algo == "td3bc":
-        return TD3BC.build(obs_dim, action_dim, config or TD3BCConfig(), seed)
-    if algo == "cql":
-        return CQL.build(obs_dim, action_dim, config or CQLConfig(), seed)
-    raise ValueError(f"algo must be td3bc or cql, got {algo!r}")
-
-
-def config_from_dict(algo: Algo, data: Mapping[str, Any]) -> TD3BCConfig | CQLConfig:
-    """Rebuild an algorithm config from ``dataclasses.asdict`` output (JSON lists -> tuples)."""
-    kind = TD3BCConfig if algo == "td3bc" else CQLConfig
-    values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
-    return kind(**values)
 
 
 def _require_tensorboard() -> None:
@@ -166,7 +154,7 @@ class Trainer:
         self.test_indices = [int(i) for i in test_idx]
         self.train_set, self.test_set = dataset.subset(train_idx), dataset.subset(test_idx)
         self.normalizer = Normalizer.fit(self.train_set, self.train_config.state_normalization)
-        self.agent = build_agent(
+        self.agent = build_algorithm(
             algo, dataset.observation_dim, dataset.action_dim, algo_config, agent_seed
         )
         transitions = normalized_transitions(self.train_set, self.normalizer)

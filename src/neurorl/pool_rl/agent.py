@@ -7,7 +7,7 @@ raw actions (cue angle in degrees, force).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from neurorl.offline import Normalizer
 
 
-def build_algorithm(
+def pool_algorithm(
     algo: str,
     obs_dim: int,
     hidden: tuple[int, ...],
@@ -27,26 +27,23 @@ def build_algorithm(
     cql_action_samples: int = 10,
     td3bc_alpha: float = 2.5,
 ) -> Any:
-    """A fresh ``TD3BC`` or ``CQL`` (2-D actions); ``learning_rate``/``tau`` 0 keep the defaults."""
+    """A fresh ``TD3BC`` or ``CQL`` for 2-D shot actions, from the pool experiment's settings.
+
+    ``learning_rate`` and ``tau`` of 0 keep the algorithm's defaults. The agent is made by
+    :func:`neurorl.offline.algorithms.build_algorithm`, the one factory of the offline algorithms.
+    """
+    from neurorl.offline.algorithms import algorithm_config, build_algorithm
+
+    fields: dict[str, Any] = {"hidden": hidden, "batch_size": batch_size}
     if algo == "td3bc":
-        from neurorl.offline.td3_bc import TD3BC, TD3BCConfig
-
-        td3 = TD3BCConfig(hidden=hidden, batch_size=batch_size, alpha=td3bc_alpha)
-        if learning_rate > 0:
-            td3 = replace(td3, actor_lr=learning_rate, critic_lr=learning_rate)
-        if tau > 0:
-            td3 = replace(td3, tau=tau)
-        return TD3BC.build(obs_dim, 2, td3, seed)
-    if algo == "cql":
-        from neurorl.offline.cql import CQL, CQLConfig
-
-        cql = CQLConfig(hidden=hidden, batch_size=batch_size, n_action_samples=cql_action_samples)
-        if learning_rate > 0:
-            cql = replace(cql, actor_lr=learning_rate, critic_lr=learning_rate)
-        if tau > 0:
-            cql = replace(cql, tau=tau)
-        return CQL.build(obs_dim, 2, cql, seed)
-    raise ValueError(f"unknown algorithm {algo!r}; valid: td3bc, cql")
+        fields["alpha"] = td3bc_alpha
+    elif algo == "cql":
+        fields["n_action_samples"] = cql_action_samples
+    if learning_rate > 0:
+        fields.update(actor_lr=learning_rate, critic_lr=learning_rate)
+    if tau > 0:
+        fields["tau"] = tau
+    return build_algorithm(algo, obs_dim, 2, algorithm_config(algo, **fields), seed)
 
 
 @dataclass(frozen=True, slots=True)

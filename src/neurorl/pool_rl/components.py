@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from neurorl.offline import Normalizer, OfflineDataset, normalized_transitions
 from neurorl.pool.shots import execute_action
 from neurorl.pool.table import Layout
-from neurorl.pool_rl.agent import TrainedAgent, build_algorithm
+from neurorl.pool_rl.agent import TrainedAgent, pool_algorithm
 from neurorl.pool_rl.config import PoolOfflineRLConfig
 from neurorl.pool_rl.evaluation import (
     CueColumns,
@@ -163,7 +163,7 @@ def new_agent(
     from neurorl.offline.sampler import TransitionSampler
 
     norm = Normalizer.fit(train_ds, state_kind=config.state_scaler)
-    algorithm = build_algorithm(
+    algorithm = pool_algorithm(
         algo,
         train_ds.observation_dim,
         tuple(config.hidden),
