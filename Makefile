@@ -20,7 +20,7 @@ demo: setup
 	$(BIN)/neurorl reproduce lectures --quick --out results/demo/lectures
 	$(BIN)/neurorl reproduce massi2022 --quick --out results/demo/massi2022
 	$(BIN)/neurorl reproduce billiards --quick --out results/demo/billiards
-	@echo "figures: results/demo/*/*/figures/  report: results/demo/*/report.md"
+	@echo "figures: results/demo/*/*/figures/  reports: results/demo/*/report.md, results/demo/*/report.html"
 
 lint: setup
 	$(BIN)/ruff check src tests benchmarks examples tools docs/_ext
