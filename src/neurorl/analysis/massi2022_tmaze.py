@@ -137,21 +137,20 @@ def pick_fig1a_individual(q_values: pd.DataFrame, agent: str = "mf-backward") ->
 
 
 def _figure_1a(results: ResultsDir, q_values: pd.DataFrame) -> Path:
-    from neurorl.envs.tmaze import load_tmaze
-
-    maze = load_tmaze()
+    maze = results.table("maze").sort_values("state")
+    xs, ys = maze["x"].to_numpy(np.int64), maze["y"].to_numpy(np.int64)
+    corridor = maze["corridor"].to_numpy(bool)
     individual = pick_fig1a_individual(q_values)
     rows = q_values[(q_values["agent"] == "mf-backward") & (q_values["individual"] == individual)]
-    grid = np.full((6, 9), np.nan)
-    for state, value in zip(rows["state"], rows["max_q"], strict=True):
-        if maze.corridor[state]:
-            x, y = maze.coordinates[state]
-            grid[y - 1, x - 1] = value
+    grid = np.full((int(ys.max()), int(xs.max())), np.nan)
+    for state, value in zip(rows["state"].to_numpy(np.int64), rows["max_q"], strict=True):
+        if corridor[state]:
+            grid[ys[state] - 1, xs[state] - 1] = value
     fig, ax = plt.subplots(figsize=(6, 4))
     image = ax.imshow(grid, cmap="viridis", origin="upper")
     fig.colorbar(image, ax=ax, label="max_a Q(s, a)")
-    for state in np.flatnonzero(maze.corridor):
-        x, y = maze.coordinates[state]
+    for state in np.flatnonzero(corridor):
+        x, y = xs[state], ys[state]
         ax.text(x - 1, y - 1, str(state + 1), ha="center", va="center", fontsize=6, color="w")
     ax.set_xticks([])
     ax.set_yticks([])

@@ -235,7 +235,28 @@ def run_unit(config: TMazeConfig, unit: Unit, seed_seq: np.random.SeedSequence) 
                     }
                 )
             )
-    return {"trials": pd.concat(trial_frames, ignore_index=True), "q_values": pd.concat(q_frames)}
+    tables = {"trials": pd.concat(trial_frames, ignore_index=True), "q_values": pd.concat(q_frames)}
+    if agent == config.agents[0] and int(unit["block"]) == 0:
+        tables["maze"] = maze_table()  # once per run: the layout Fig. 1A is drawn on
+    return tables
+
+
+def maze_table() -> pd.DataFrame:
+    """The maze's layout for the figures: grid column, row and corridor flag of every state.
+
+    The analysis draws Fig. 1A from this saved table, never from the maze data.
+    """
+    from neurorl.envs.tmaze import load_tmaze
+
+    maze = load_tmaze()
+    return pd.DataFrame(
+        {
+            "state": np.arange(len(maze.corridor)),
+            "x": maze.coordinates[:, 0],
+            "y": maze.coordinates[:, 1],
+            "corridor": maze.corridor,
+        }
+    )
 
 
 def plot(results: ResultsDir) -> list[Path]:
