@@ -67,9 +67,26 @@ def trajectories(paths: dict, individual: int = REPRESENTATIVE) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def world_states() -> pd.DataFrame:
+    """The table the experiment saves for its figures and Fréchet claims (hard-coded paths)."""
+    from neurorl.experiments.massi2022_circular import CircularConfig, world_states_table
+
+    config = CircularConfig(optimal_path="hardcoded")
+    return pd.concat([world_states_table(config, w) for w in WORLDS], ignore_index=True)
+
+
+WORLD_STATES = world_states()
+
+
 def run(tmp_path, trial_table, trajectory_table):
-    tables = {"trials": trial_table, "trajectories": trajectory_table}
+    tables = {"trials": trial_table, "trajectories": trajectory_table, "world_states": WORLD_STATES}
     return claims_of(tmp_path, NAME, tables, **CONFIG)
+
+
+def test_the_saved_world_states_hold_the_reference_paths():
+    for world, path in PATHS.items():
+        rows = WORLD_STATES[(WORLD_STATES["world"] == world) & (WORLD_STATES["optimal_step"] >= 0)]
+        assert tuple(rows.sort_values("optimal_step")["state"]) == path
 
 
 FAST = {"mf-no-replay": 100, "mf-backward": 30, "mf-shuffled": 40, PS: 30}

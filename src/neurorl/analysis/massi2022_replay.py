@@ -70,13 +70,6 @@ def _windows(config: dict[str, Any]) -> dict[str, tuple[int, int]]:
     )
 
 
-HARDCODED_OPTIMAL_PATHS = {
-    "deterministic": (35, 28, 26, 1, 23, 10, 22),
-    "stochastic": (35, 33, 17, 16, 7, 9, 22),
-}
-"""The reference's optimal paths to state 22 (Fig. 3)."""
-
-
 def window_means(
     trials: pd.DataFrame, world: str, window: tuple[int, int]
 ) -> dict[str, FloatArray]:
@@ -184,33 +177,11 @@ def representative_individual(trials: pd.DataFrame, world: str, switch_trial: in
     return int(cast(int, distance.idxmin()))
 
 
-def optimal_path(world: str, goal: int = 22, start: int = 35, gamma: float = 0.9) -> list[int]:
-    """Greedy path of Q* from ``start`` to ``goal``, following the most probable successor.
-
-    Q* comes from value iteration to machine precision on the true transitions, with the goal
-    terminal and the reward 1 on entering it (spec section 3.1).
-    """
-    from neurorl.robot import circular_maze
-    from neurorl.rules.planning import value_iteration
-
-    mdp = circular_maze(world, goal=goal)  # type: ignore[arg-type]
-    q_star, _ = value_iteration(
-        mdp.transition, mdp.reward, gamma, tol=1e-14, allowed=mdp.allowed_actions,
-        terminal=mdp.terminal,
-    )  # fmt: skip
-    q_star = np.where(mdp.allowed_actions, q_star, -np.inf)
-    path = [start]
-    while path[-1] != goal:
-        s = path[-1]
-        successor = int(np.argmax(mdp.transition[s, int(np.argmax(q_star[s]))]))
-        if successor in path:
-            raise RuntimeError(f"the greedy path of {world} loops at state {successor}: {path}")
-        path.append(successor)
-    return path
-
-
 def frechet_table(
-    trajectories: pd.DataFrame, trials: pd.DataFrame, config: dict[str, Any]
+    trajectories: pd.DataFrame,
+    trials: pd.DataFrame,
+    config: dict[str, Any],
+    world_states: pd.DataFrame,
 ) -> pd.DataFrame:
     """Fréchet distance of each trajectory in trials 1-24 to the optimal path (Fig. 3).
 
@@ -219,15 +190,11 @@ def frechet_table(
     """
     import similaritymeasures
 
-    from neurorl.robot import circular_maze
-
-    centres = circular_maze("deterministic", goal=None).state_coords
-    assert centres is not None
+    centres = state_centres(world_states)
     population = str(config.get("frechet_population", "representative"))
-    hardcoded = str(config.get("optimal_path", "computed")) == "hardcoded"
     rows = []
     for world in sorted(set(trials["world"])):
-        best = list(HARDCODED_OPTIMAL_PATHS[world]) if hardcoded else optimal_path(world)
+        best = optimal_path_of(world_states, world)
         best_xy = centres[best[:-1]]
         table = trajectories[(trajectories["world"] == world) & (trajectories["trial"] < 24)]
         if population == "representative":
@@ -276,12 +243,24 @@ def figure_3(results: ResultsDir, distances: pd.DataFrame) -> Path:
     return path
 
 
-def _circular_background() -> tuple[FloatArray, Any]:
-    from neurorl.robot import circular_maze, circular_maze_map
+def state_centres(world_states: pd.DataFrame) -> FloatArray:
+    """``(S, 2)`` cell centres (m) from the saved ``world_states`` table."""
+    first = world_states[world_states["world"] == world_states["world"].iloc[0]]
+    first = first.sort_values("state")
+    centres: FloatArray = first[["x", "y"]].to_numpy(np.float64)
+    return centres
 
-    centres = circular_maze("deterministic", goal=None).state_coords
-    assert centres is not None
-    return centres, circular_maze_map()
+
+def optimal_path_of(world_states: pd.DataFrame, world: str) -> list[int]:
+    """The saved optimal path of ``world`` (states with ``optimal_step >= 0``, in order)."""
+    on_path = world_states[(world_states["world"] == world) & (world_states["optimal_step"] >= 0)]
+    return [int(s) for s in on_path.sort_values("optimal_step")["state"]]
+
+
+def _circular_background(results: ResultsDir) -> tuple[FloatArray, Any]:
+    from neurorl.robot.maps import circular_maze_map
+
+    return state_centres(results.table("world_states")), circular_maze_map()
 
 
 def figure_6(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) -> list[Path]:
@@ -295,7 +274,7 @@ def figure_6(results: ResultsDir, trials: pd.DataFrame, config: dict[str, Any]) 
     q_values = results.table("q_values")
     trajectories = results.table("trajectories")
     replayed = results.table("replayed")
-    centres, occupancy = _circular_background()
+    centres, occupancy = _circular_background(results)
     goals = tuple(config.get("goals", (22, 4)))
     switch = int(config.get("switch_trial", 25))
     paths = []
@@ -346,10 +325,10 @@ def figure_2a_10(results: ResultsDir) -> list[Path]:
 
     Fig. 10A is the circular maze (both worlds); Fig. 10B the real arena of experiment 3.
     """
-    from neurorl.robot import circular_maze
     from neurorl.robot.drawing import draw_voronoi_map
 
-    centres, occupancy = _circular_background()
+    centres, occupancy = _circular_background(results)
+    world_states = results.table("world_states")
     fig, ax = plt.subplots(figsize=(5, 5))
     draw_voronoi_map(ax, centres, None, occupancy_map=occupancy, state_labels=True,
                      markers={35: "lime", 22: "red", 4: "orange"})  # fmt: skip
@@ -357,7 +336,10 @@ def figure_2a_10(results: ResultsDir) -> list[Path]:
     fig2 = save_figure(fig, results.figures_dir / "fig2a_circular_maze.png", dpi=110)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.5))
     for ax, world in zip(axes, ("stochastic", "deterministic"), strict=True):
-        entropy = circular_maze(world, goal=None).entropy  # type: ignore[arg-type]
+        rows = world_states[world_states["world"] == world].sort_values("state")
+        if rows.empty:  # a run of one world draws the other as a blank map
+            continue
+        entropy = rows["entropy"].to_numpy(np.float64)
         draw_voronoi_map(ax, centres, entropy, occupancy_map=occupancy, vmin=0.0, vmax=2.0,
                          cmap="magma", colorbar_label="H_env(s) (bits)")  # fmt: skip
         ax.set_title(f"Fig. 10A: Eq. 5 entropy, {world} world\n(max {entropy.max():.2f} bits)",
@@ -368,14 +350,13 @@ def figure_2a_10(results: ResultsDir) -> list[Path]:
 
 def _figure_10b(results: ResultsDir) -> Path:
     """Fig. 10B: Eq. 5 entropy of experiment 3's real arena (its data rows, no teleport)."""
-    from neurorl.robot import realistic_world, realistic_world_map
     from neurorl.robot.drawing import draw_voronoi_map
+    from neurorl.robot.maps import realistic_world_map
 
-    arena = realistic_world(teleport=False)
-    assert arena.state_coords is not None
-    entropy = arena.entropy
+    arena = results.table("real_arena_states").sort_values("state")
+    entropy = arena["entropy"].to_numpy(np.float64)
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    draw_voronoi_map(ax, arena.state_coords, entropy, occupancy_map=realistic_world_map(),
+    draw_voronoi_map(ax, arena[["x", "y"]].to_numpy(np.float64), entropy, occupancy_map=realistic_world_map(),
                      vmin=0.0, vmax=max(2.0, float(entropy.max())), cmap="magma",
                      colorbar_label="H_env(s) (bits)", state_labels=True)  # fmt: skip
     ax.set_title(f"Fig. 10B: Eq. 5 entropy, real arena\n(max {entropy.max():.2f} bits)",
@@ -392,7 +373,9 @@ def circular_figures(results: ResultsDir) -> list[Path]:
     stats_table = window_statistics(trials, _windows(config))
     stats_table.to_csv(results.figures_dir / "fig5_window_statistics.csv", index=False)
     if len(set(trials["world"])) == 2:
-        distances = frechet_table(results.table("trajectories"), trials, config)
+        distances = frechet_table(
+            results.table("trajectories"), trials, config, results.table("world_states")
+        )
         frechet_tests(distances).to_csv(results.figures_dir / "fig3_kruskal.csv", index=False)
         paths.append(figure_3(results, distances))
     paths += figure_6(results, trials, config)
@@ -476,7 +459,10 @@ def circular_claims(results: ResultsDir) -> list[ClaimDict]:
                 "figure": fig.format(world),
             })  # fmt: skip
     if len(set(trials["world"])) == 2:
-        tests = frechet_tests(frechet_table(results.table("trajectories"), trials, config))
+        distances = frechet_table(
+            results.table("trajectories"), trials, config, results.table("world_states")
+        )
+        tests = frechet_tests(distances)
         for row in tests.to_dict("records"):
             det, sto, p_kw = (float(row[k]) for k in ("mean_deterministic", "mean_stochastic",
                                                       "kruskal_p"))  # fmt: skip

@@ -296,7 +296,90 @@ def run_unit(config: CircularConfig, unit: Unit, seed_seq: np.random.SeedSequenc
         sim = simulate_individual(config, world, agent, individual, seed_seq)
         for name, frame in individual_tables(world, agent, individual, sim).items():
             parts.setdefault(name, []).append(frame)
-    return {name: pd.concat(frames, ignore_index=True) for name, frames in parts.items()}
+    tables = {name: pd.concat(frames, ignore_index=True) for name, frames in parts.items()}
+    if agent == config.agents[0] and int(unit["block"]) == 0:
+        # once per world: what the figures and the Fréchet claims need of the maze itself
+        tables["world_states"] = world_states_table(config, world)
+        if world == config.worlds[0]:
+            tables["real_arena_states"] = real_arena_states_table()
+    return tables
+
+
+HARDCODED_OPTIMAL_PATHS = {
+    "deterministic": (35, 28, 26, 1, 23, 10, 22),
+    "stochastic": (35, 33, 17, 16, 7, 9, 22),
+}
+"""The reference's optimal paths to state 22 (Fig. 3)."""
+
+
+def optimal_path(world: str, goal: int = 22, start: int = 35, gamma: float = 0.9) -> list[int]:
+    """Greedy path of Q* from ``start`` to ``goal``, following the most probable successor.
+
+    Q* comes from value iteration to machine precision on the true transitions, with the goal
+    terminal and the reward 1 on entering it (Massi et al. 2022, section 3.1).
+    """
+    from neurorl.robot import circular_maze
+    from neurorl.rules.planning import value_iteration
+
+    mdp = circular_maze(world, goal=goal)  # type: ignore[arg-type]
+    q_star, _ = value_iteration(
+        mdp.transition, mdp.reward, gamma, tol=1e-14, allowed=mdp.allowed_actions,
+        terminal=mdp.terminal,
+    )  # fmt: skip
+    q_star = np.where(mdp.allowed_actions, q_star, -np.inf)
+    path = [start]
+    while path[-1] != goal:
+        s = path[-1]
+        successor = int(np.argmax(mdp.transition[s, int(np.argmax(q_star[s]))]))
+        if successor in path:
+            raise RuntimeError(f"the greedy path of {world} loops at state {successor}: {path}")
+        path.append(successor)
+    return path
+
+
+def world_states_table(config: CircularConfig, world: str) -> pd.DataFrame:
+    """Per state of one world: the cell centre (m), the Eq. 5 entropy, the step on the optimal path.
+
+    ``optimal_step`` is the state's position on the path to the first goal that Fig. 3 compares
+    trajectories with (computed by :func:`optimal_path`, or the reference's hard-coded path with
+    ``optimal_path="hardcoded"``), -1 off the path.
+    """
+    from neurorl.robot import circular_maze
+
+    mdp = circular_maze(world, goal=None, tie_rule=config.tie_rule)  # type: ignore[arg-type]
+    assert mdp.state_coords is not None
+    if config.optimal_path == "hardcoded":
+        path = list(HARDCODED_OPTIMAL_PATHS[world])
+    else:
+        path = optimal_path(world, goal=config.goals[0], start=config.start_state)
+    step = np.full(mdp.n_states, -1)
+    step[path] = np.arange(len(path))
+    return pd.DataFrame(
+        {
+            "world": world,
+            "state": np.arange(mdp.n_states),
+            "x": mdp.state_coords[:, 0],
+            "y": mdp.state_coords[:, 1],
+            "entropy": mdp.entropy,
+            "optimal_step": step,
+        }
+    )
+
+
+def real_arena_states_table() -> pd.DataFrame:
+    """Per state of experiment 3's real arena: cell centre (m) and Eq. 5 entropy (Fig. 10B)."""
+    from neurorl.robot import realistic_world
+
+    arena = realistic_world(teleport=False)
+    assert arena.state_coords is not None
+    return pd.DataFrame(
+        {
+            "state": np.arange(arena.n_states),
+            "x": arena.state_coords[:, 0],
+            "y": arena.state_coords[:, 1],
+            "entropy": arena.entropy,
+        }
+    )
 
 
 def plot(results: ResultsDir) -> list[Path]:

@@ -46,7 +46,14 @@ from neurorl.robot.formats import (
     load_transition_table,
     load_voronoi_centres,
 )
-from neurorl.robot.maps import OccupancyMap, circular_arena_map, load_ros_map, read_pgm
+from neurorl.robot.maps import (
+    OccupancyMap,
+    circular_arena_map,
+    circular_maze_map,
+    load_ros_map,
+    read_pgm,
+    realistic_world_map,
+)
 from neurorl.robot.model import (
     TieRule,
     allowed_actions_from_counts,
@@ -86,11 +93,9 @@ from neurorl.robot.worlds import (
     RobotMDP,
     circular_maze,
     circular_maze_counts,
-    circular_maze_map,
     circular_maze_transition,
     mdp_from_counts,
     realistic_world,
-    realistic_world_map,
 )
 
 __all__ = [

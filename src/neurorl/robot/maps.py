@@ -25,6 +25,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from neurorl.data import data_path
 from neurorl.robot.formats import RobotDataError
 
 UInt8Array = NDArray[np.uint8]
@@ -243,3 +244,21 @@ def circular_arena_map(
         -mean_col * scale + offset[1] - scale / 2,
     )
     return OccupancyMap(image=stored, resolution=scale, origin=origin, path=Path(pgm_path))
+
+
+def _folder(data_dir: Path | str | None, name: str) -> Path:
+    return Path(data_dir) if data_dir is not None else data_path(name)
+
+
+def circular_maze_map(data_dir: Path | str | None = None) -> OccupancyMap:
+    """``map1.pgm`` registered to the circular maze's cell centres (figure background)."""
+    return circular_arena_map(_folder(data_dir, "Massi2022") / "map1.pgm")
+
+
+def realistic_world_map(data_dir: Path | str | None = None) -> OccupancyMap:
+    """The real arena's SLAM map (``mapDataPath/mymap.yaml``), in the cell centres' frame.
+
+    The PGM is read with its first row at the bottom (see the module docstring).
+    """
+    folder = _folder(data_dir, "combining_MB_MF_replay") / "mapDataPath"
+    return load_ros_map(folder / "mymap.yaml", first_row="bottom")

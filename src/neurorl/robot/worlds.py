@@ -14,7 +14,7 @@ r"""The two robot worlds of Massi et al. (2022) as :class:`neurorl.envs.TabularM
 Both return a :class:`RobotMDP`, a ``TabularMDP`` that also carries the ``counts`` it was
 estimated from, the cell centres ``state_coords`` (metres, for figures) and the per-state
 entropy of Eq. 5 (:attr:`RobotMDP.entropy`). Occupancy maps for figure backgrounds:
-:func:`circular_maze_map`, :func:`realistic_world_map`.
+:func:`~neurorl.robot.maps.circular_maze_map`, :func:`~neurorl.robot.maps.realistic_world_map`.
 
 Data are read at run time from ``neurorl.data.data_path`` (``$NEURORL_DATA`` overrides), or
 from ``data_dir`` when given (a folder laid out like the bundled ``Massi2022`` or
@@ -40,7 +40,6 @@ from neurorl.robot.formats import (
     load_transition_table,
     load_voronoi_centres,
 )
-from neurorl.robot.maps import OccupancyMap, circular_arena_map, load_ros_map
 from neurorl.robot.real_arena import load_key_states, load_realistic_world
 
 World = Literal["deterministic", "stochastic"]
@@ -302,20 +301,6 @@ def realistic_world(
         allowed_actions=allowed,
         name="massi2022-realistic-world",
     )
-
-
-def circular_maze_map(data_dir: Path | str | None = None) -> OccupancyMap:
-    """``map1.pgm`` registered to the circular maze's cell centres (figure background)."""
-    return circular_arena_map(_folder(data_dir, "Massi2022") / "map1.pgm")
-
-
-def realistic_world_map(data_dir: Path | str | None = None) -> OccupancyMap:
-    """The real arena's SLAM map (``mapDataPath/mymap.yaml``), in the cell centres' frame.
-
-    The PGM is read with its first row at the bottom (see :mod:`neurorl.robot.maps`).
-    """
-    folder = _folder(data_dir, "combining_MB_MF_replay") / "mapDataPath"
-    return load_ros_map(folder / "mymap.yaml", first_row="bottom")
 
 
 def _terminal_goal(
