@@ -4,19 +4,13 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from neurorl.agents.replay_agents import (
-    ModelBasedAgent,
-    ModelBasedConfig,
-    QReplayAgent,
-    QReplayConfig,
-)
 from neurorl.analysis import massi2022_replay as analysis
+from neurorl.experiments import massi2022_circular as circular
 from neurorl.experiments.massi2022_circular import (
     EXPERIMENT,
     REFERENCE,
@@ -27,11 +21,7 @@ from neurorl.experiments.massi2022_circular import (
     build_task,
     simulate_individual,
 )
-from neurorl.experiments.massi2022_common import AGENTS, Task, simulate
-from neurorl.experiments.massi2022_tmaze import TMazeConfig
-from neurorl.experiments.massi2022_tmaze import agent_parameters as tmaze_parameters
-from neurorl.experiments.massi2022_tmaze import build_task as tmaze_task
-from neurorl.replay.config import StopConfig
+from neurorl.experiments.massi2022_common import AGENTS, simulate
 from neurorl.runner.results import ResultsDir
 from neurorl.runner.run import run_experiment
 
@@ -42,9 +32,9 @@ SHORT = CircularConfig(n_trials=30, switch_trial=15)
 
 
 def test_optimal_greedy_paths() -> None:
-    assert analysis.optimal_path("deterministic", goal=22) == [35, 28, 26, 1, 23, 10, 22]
-    assert analysis.optimal_path("deterministic", goal=4) == [35, 28, 27, 30, 3, 4]
-    assert analysis.optimal_path("stochastic", goal=22) == [35, 33, 31, 6, 7, 9, 22]
+    assert circular.optimal_path("deterministic", goal=22) == [35, 28, 26, 1, 23, 10, 22]
+    assert circular.optimal_path("deterministic", goal=4) == [35, 28, 27, 30, 3, 4]
+    assert circular.optimal_path("stochastic", goal=22) == [35, 33, 31, 6, 7, 9, 22]
 
 
 @pytest.mark.parametrize("world", ["deterministic", "stochastic"])
@@ -79,98 +69,8 @@ def test_config_validation() -> None:
         AlphaSweepConfig(alphas=(0.5, 1.5))
 
 
-# --- agreement with the replay layer's readable agents -----------------------------------------
-
-
-def _drive(agent: Any, task: Task, rng: np.random.Generator) -> np.ndarray:
-    """Run a neurorl.agents replay agent through the task with the kernel's draw order."""
-    lengths = []
-    s = task.start_state
-    for trial in range(task.n_trials):
-        phase = int(trial >= task.phase_starts[1])
-        end = task.trial_end_states[phase]
-        s = task.start_state
-        a = agent.begin_episode(s, {})
-        steps = 0
-        while True:
-            row = task.cdf[s, a]
-            s_next = min(
-                int(np.searchsorted(row, rng.random() * row[-1], side="right")), len(row) - 1
-            )
-            r = float(task.rewards[phase, s, a, s_next])
-            steps += 1
-            if s_next == end:
-                agent.end_episode(r, s_next, False)  # the refs bootstrap from the goal
-                break
-            a = agent.step(r, s_next, {})
-            s = s_next
-        lengths.append(steps)
-    return np.array(lengths)
-
-
-def _replay_layer_agent(
-    kind: str, task: Task, rng: np.random.Generator, e1: bool, reference: bool = False
-) -> Any:
-    n_states, n_actions = task.allowed.shape
-    if kind != "mb-prioritized-sweeping":
-        config = QReplayConfig(
-            alpha=0.2 if e1 else 0.8, gamma=0.99 if e1 else 0.9, beta=3 if e1 else 15,
-            replay="none" if kind == "mf-no-replay" else "backward", buffer_size=54 if e1 else 90,
-            stop=StopConfig("sum_delta", 0.001, measure="table", max_passes=10**6),
-        )  # fmt: skip
-        return QReplayAgent(n_states, n_actions, config, rng, task.allowed)
-    mb = ModelBasedConfig(
-        gamma=0.99 if e1 else 0.9, beta=3 if e1 else 15, epsilon=0.001,
-        queue_capacity=None if reference else 54 if e1 else 90, model_estimate="running",
-        model_prior="uniform" if e1 else "zero", reward_model="last_per_transition",
-        full_policy="reject", ties="lifo", reinsert=not reference,
-        predecessor_threshold="1/n_states" if reference else "seen",
-        replay_slice="tail" if reference else "none", cycle_length=54 if e1 else 90,
-        priority_rule="predecessor", gate_predecessors=e1, online_predecessors=e1,
-        shuffle_predecessors=False,
-        stop=StopConfig("sum_delta", 0.001, measure="table", max_passes=10**6) if e1
-        else StopConfig("exhausted", max_passes=1000),
-    )  # fmt: skip
-    return ModelBasedAgent(n_states, n_actions, mb, rng, task.allowed)
-
-
-@pytest.mark.parametrize("kind", ["mf-no-replay", "mf-backward", "mb-prioritized-sweeping"])
-@pytest.mark.parametrize("world", ["deterministic", "stochastic"])
-def test_kernel_equals_replay_layer_agents_e2(kind: str, world: str) -> None:
-    config = dataclasses.replace(SHORT, n_trials=20, switch_trial=10)
-    task = build_task(config, world)
-    params = dataclasses.replace(agent_parameters(config), ps_shuffle_predecessors=False)
-    rng = np.random.default_rng(11)
-    agent = _replay_layer_agent(kind, task, rng, e1=False)
-    theirs = _drive(agent, task, rng)
-    mine = simulate(task, kind, params, np.random.default_rng(11))
-    np.testing.assert_array_equal(theirs, mine.n_actions)
-    # sums in another order can put a priority on the other side of epsilon: the tables then
-    # differ by less than epsilon (the backup that was skipped would have changed less)
-    tolerance = 1e-12 if kind != "mb-prioritized-sweeping" else params.epsilon
-    np.testing.assert_allclose(agent.q, mine.q_final, atol=tolerance)
-
-
-@pytest.mark.parametrize(
-    ("kind", "reference"),
-    [("mf-backward", False), ("mb-prioritized-sweeping", False), ("mb-prioritized-sweeping", True)],
-)
-def test_kernel_equals_replay_layer_agents_e1(kind: str, reference: bool) -> None:
-    # reference: no re-insertion (X5), T > 1/54 predecessors (X6), unbounded tail-sliced
-    # queue (X4); trials end in 25 in both cases
-    config = TMazeConfig(trials_per_phase=8, pretrain_steps=0)
-    if reference:
-        config = dataclasses.replace(
-            config, ps_reinsert=False, ps_predecessor_rule="above_uniform",
-            ps_queue="reference_tail",
-        )  # fmt: skip
-    task = tmaze_task(config)
-    rng = np.random.default_rng(4)
-    agent = _replay_layer_agent(kind, task, rng, e1=True, reference=reference)
-    theirs = _drive(agent, dataclasses.replace(task), rng)
-    mine = simulate(task, kind, tmaze_parameters(config), np.random.default_rng(4))
-    np.testing.assert_array_equal(theirs, mine.n_actions)
-    np.testing.assert_allclose(agent.q, mine.q_final, atol=1e-12)
+# --- the compiled kernel against its Python source ------------------------------------------
+# (the kernel's rules against the replay layer's agents: test_massi2022_kernel_equivalence.py)
 
 
 def test_compiled_equals_python_with_shuffled_predecessors() -> None:

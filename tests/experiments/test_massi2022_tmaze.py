@@ -208,8 +208,14 @@ SMALL = TMazeConfig(trials_per_phase=12, pretrain_steps=2000)
 
 @pytest.mark.parametrize("agent", AGENTS)
 def test_compiled_kernel_equals_python_reference(agent: str) -> None:
+    # numba's compilation against the Python source it compiles: the same code, so this cannot
+    # see a wrong rule (test_massi2022_kernel_equivalence.py checks the rules against the
+    # replay layer); it sees numba typing or rounding the source differently
     task, params = build_task(SMALL), agent_parameters(SMALL)
     fast = simulate(task, agent, params, np.random.default_rng(5), snapshot_trials=(2,))
+    if common.HAVE_NUMBA:  # the fast run went through numba's dispatcher, not the source
+        assert kernels._simulate_kernel is not kernels._simulate_kernel.py_func
+        assert len(kernels._simulate_kernel.signatures) >= 1
     slow = simulate(task, agent, params, np.random.default_rng(5), (2,), compiled=False)
     for name in ("reward", "n_actions", "replay_iterations", "states", "q_final", "q_snapshots"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)

@@ -99,25 +99,43 @@ def test_fast_softmax_draws_equal_the_batched_rule():
     )
 
 
+EAST = 2  # gridworld moves: 0 north, 1 south, 2 east, 3 west
+
+
+def assert_corridor_values(q, gamma=0.99):
+    """Q* of corridor(6) on the pairs one episode tried: Q(k, east) = gamma^(4-k), bumps gamma^5."""
+    np.testing.assert_allclose(q[:5, EAST], gamma ** np.arange(4, -1, -1), rtol=1e-12, atol=0)
+    # from the start: east gamma^4; north and west bump into the wall (gamma * V(start));
+    # south was never tried in seed 0's episode and keeps its initial 0
+    np.testing.assert_allclose(q[0], [gamma**5, 0.0, gamma**4, gamma**5], rtol=1e-12, atol=0)
+
+
 def test_backward_replay_agent_propagates_value_after_one_rewarded_episode():
     env = corridor(6)
     start = int(np.argmax(env.start_distribution))
-    no_replay, backward = make("none", env), make("backward", env)
+    no_replay, backward = make("none", env), make("backward", env, alpha=1.0)
     for agent in (no_replay, backward):
         stats = run_episode(env, agent, 500, seed=0)
-        assert stats.terminated
-    assert no_replay.q[start].max() == 0.0
-    assert backward.q[start].max() > 0.0
-    assert backward.metrics()["replay/phases"] == 1.0
+        assert stats.terminated and stats.length == 31
+    assert no_replay.q[start].tolist() == [0.0] * 4  # online updates reach one step back
+    # alpha = 1, newest first: the first pass writes Q* of the experienced chain exactly, the
+    # second changes nothing (L1 change 0 < epsilon) and ends the phase
+    assert_corridor_values(backward.q)
+    metrics = backward.metrics()
+    assert (metrics["replay/phases"], metrics["replay/passes"]) == (1.0, 2.0)
+    assert metrics["replay/backups"] == 2 * stats.length
 
 
 def test_sweeping_agent_propagates_value_after_one_rewarded_episode():
     env = corridor(6)
-    start = int(np.argmax(env.start_distribution))
     agent = make("sweeping", env)
-    run_episode(env, agent, 500, seed=0)
-    assert agent.q[start].max() > 0.0
-    assert agent.metrics()["replay/backups"] > 0
+    stats = run_episode(env, agent, 500, seed=0)
+    assert stats.terminated and stats.length == 31
+    # Eq. 4 on the learned deterministic model: every queued priority is a power of gamma
+    # (> epsilon), so the queue empties at Q* of the experienced pairs
+    assert_corridor_values(agent.q)
+    assert agent.phase_costs[0].stopped_by == "exhausted"
+    assert agent.metrics()["replay/phases"] == 1.0
 
 
 @pytest.mark.parametrize(

@@ -87,7 +87,7 @@ def test_threshold_ignores_small_priorities():
     assert not buffer.insert((0, 0), 0.001)
     assert not buffer.insert((0, 1), 0.0)
     assert buffer.insert((0, 2), 0.0011)
-    assert len(buffer) == 1
+    assert buffer.pop_order() == [((0, 2), 0.0011)]
 
 
 def test_full_buffer_rejects_or_evicts_the_lowest():

@@ -107,16 +107,20 @@ def test_reference_shuffled_buffer_keeps_a_random_subset_of_older_transitions():
     rng = np.random.default_rng(2)
     for s in range(6):
         strategy.add(Transition(s, 0, 0.0, s + 1), None, 0.0)
-    strategy.replay(ValueTable(np.zeros((40, 1))), rng, MaxPasses(1))
+    first = CountingTable(np.zeros((40, 1)))
+    strategy.replay(first, rng, MaxPasses(1))
+    first_order = [s for s, _ in first.writes]
+    assert sorted(first_order) == list(range(6))
     for s in range(20, 23):
         strategy.add(Transition(s, 0, 0.0, s + 1), None, 0.0)
     table = CountingTable(np.zeros((40, 1)))
     strategy.replay(table, rng, MaxPasses(1))
-    replayed = {s for s, _ in table.writes}
-    assert {20, 21, 22} <= replayed and len(replayed) == 6
-    older = replayed - {20, 21, 22}
-    assert older <= set(range(6))
-    assert memory.oldest_first()[0].state == 3  # the paper's FIFO would keep 3, 4, 5
+    replayed = [s for s, _ in table.writes]
+    # the new transitions, newest first, go in front of the previous shuffled buffer, which is
+    # cut to N = 6: the survivors are the first three of the previous phase's order
+    assert sorted(replayed) == sorted([20, 21, 22, *first_order[:3]])
+    assert set(first_order[:3]) != {3, 4, 5}  # seed 2: not what the paper's FIFO would keep
+    assert [t.state for t in memory.oldest_first()] == [3, 4, 5, 20, 21, 22]
 
 
 def test_uniform_replay_draws_with_replacement_from_the_buffer():
@@ -176,13 +180,21 @@ def test_prioritized_sweeping_visits_priorities_high_to_low():
     assert values.writes == [(1, 0), (4, 0), (2, 0), (0, 0), (3, 0)]
 
 
-def test_prioritized_sweeping_respects_queue_capacity():
+@pytest.mark.parametrize(
+    "full_policy, survivors",
+    [
+        ("reject", [((1, 0), 0.51), ((0, 0), 0.5)]),  # the first two in; later pairs rejected
+        ("evict_lowest", [((5, 0), 0.55), ((4, 0), 0.54)]),  # each new pair evicts the lowest
+    ],
+)
+def test_prioritized_sweeping_respects_queue_capacity(full_policy, survivors):
     model = build_chain_model(6, 0.9)
-    strategy = PrioritizedSweeping(model, 0.9, epsilon=1e-3, capacity=2)
+    strategy = PrioritizedSweeping(model, 0.9, epsilon=1e-3, capacity=2, full_policy=full_policy)
     values = ValueTable(np.zeros((7, 1)))
     for s in range(6):
+        # V = 0 everywhere: the predecessors' priorities are 0 and never queued
         strategy.add(Transition(s, 0, 0.0, s + 1), values, 0.5 + s / 100)
-    assert len(strategy.queue) == 2
+    assert strategy.queue.pop_order() == [(key, pytest.approx(p)) for key, p in survivors]
 
 
 def test_model_free_prioritized_replay_replays_the_largest_rpe_first():

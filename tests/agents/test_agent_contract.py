@@ -1,0 +1,507 @@
+"""One contract for every :class:`~neurorl.agents.Agent` implementation of the library.
+
+Each case builds an agent with a small valid configuration on a 5-state slippery line and runs
+it through the protocol (``begin_episode`` -> ``step``* -> ``end_episode`` -> ``metrics``). The
+suite checks the returned actions, the metrics each agent documents (string keys
+``"namespace/name"``, float values), seed determinism, and that bad arguments raise a
+``ValueError`` that names the problem. :func:`test_every_agent_class_is_in_the_suite` fails
+when a class that implements the protocol is added without a case here.
+
+Where the library does not yet meet the contract, the check is a strict ``xfail`` whose reason
+says what the code does instead (see ``KNOWN_GAPS``); fixing the code turns it into a failure
+that asks for the marker to go.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import inspect
+import math
+import pkgutil
+import re
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import neurorl
+import neurorl.agents
+from neurorl.agents import (
+    Agent,
+    DynaQAgent,
+    DynaQConfig,
+    ModelBasedAgent,
+    ModelBasedConfig,
+    Planner,
+    QReplayAgent,
+    QReplayConfig,
+    TabularAgent,
+    TabularAgentConfig,
+)
+from neurorl.agents.experts import MBExpert, MBExpertConfig, MFExpert, MFExpertConfig
+from neurorl.agents.meta_controller import EntropyAndCost, MetaController
+from neurorl.envs import TabularMDP
+from neurorl.replay import StopConfig, Trigger
+
+N_STATES, N_ACTIONS = 5, 3
+LEFT, RIGHT, STAY = 0, 1, 2
+DISALLOWED = [(0, LEFT), (2, STAY)]
+"""Pairs the masked line forbids (agents that take ``allowed_actions`` must never pick them)."""
+EPISODES, MAX_STEPS = 3, 40
+
+
+def slippery_line(masked: bool) -> TabularMDP:
+    """0 - 1 - 2 - 3 - [4]: right moves with probability 0.8 (else stays), 4 pays 1 and ends."""
+    p = np.zeros((N_STATES, N_ACTIONS, N_STATES))
+    for s in range(N_STATES):
+        p[s, LEFT, max(s - 1, 0)] = 1.0
+        p[s, RIGHT, min(s + 1, N_STATES - 1)] += 0.8
+        p[s, RIGHT, s] += 0.2
+        p[s, STAY, s] = 1.0
+    allowed = np.ones((N_STATES, N_ACTIONS), dtype=bool)
+    if masked:
+        for s, a in DISALLOWED:
+            allowed[s, a] = False
+            p[s, a] = 0.0
+    reward = np.zeros(N_STATES)
+    reward[-1] = 1.0
+    return TabularMDP(p, reward, 0, [N_STATES - 1], allowed, name="slippery-line")
+
+
+MASKED, OPEN = slippery_line(True), slippery_line(False)
+
+REPLAY_KEYS = {
+    "replay/backups",
+    "replay/passes",
+    "replay/seconds",
+    "replay/phases",
+    "train/online_updates",
+    "train/steps",
+}
+"""The metrics of every replay agent (neurorl.agents.replay_agents, 'Cost')."""
+PLAN_KEYS = {"plan/backups", "plan/passes", "plan/seconds"}
+"""What ``Planner.plan`` returns (neurorl.agents.Planner)."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One agent configuration under contract."""
+
+    id: str
+    build: Callable[[TabularMDP, int], Any]
+    """``(env, seed) -> agent``."""
+    keys: frozenset[str]
+    """The metric keys the agent documents."""
+    q: Callable[[Any], np.ndarray]
+    """The agent's value table(s), for the determinism checks."""
+    masks: bool = True
+    """The agent takes ``allowed_actions`` (else it runs on the line without a mask)."""
+    per_episode: bool = True
+    """Metrics describe the last episode (else: totals since construction, as documented)."""
+    check: Callable[[Any, dict[str, float], list[int]], None] | None = None
+    """Further checks of the metric values: ``(agent, metrics, episode lengths)``."""
+    planner: bool = False
+    """The agent implements :class:`~neurorl.agents.Planner` (``plan(budget)`` -> cost)."""
+
+    @property
+    def env(self) -> TabularMDP:
+        return MASKED if self.masks else OPEN
+
+
+def _rng(seed: int) -> np.random.Generator:
+    return np.random.default_rng(seed)
+
+
+def _tabular(config: TabularAgentConfig) -> Callable[[TabularMDP, int], Any]:
+    return lambda env, seed: TabularAgent(
+        env.n_states, env.n_actions, config, _rng(seed), env.allowed_actions
+    )
+
+
+def _qreplay(config: QReplayConfig) -> Callable[[TabularMDP, int], Any]:
+    return lambda env, seed: QReplayAgent(
+        env.n_states, env.n_actions, config, _rng(seed), env.allowed_actions
+    )
+
+
+def _model_based(config: ModelBasedConfig) -> Callable[[TabularMDP, int], Any]:
+    return lambda env, seed: ModelBasedAgent(
+        env.n_states, env.n_actions, config, _rng(seed), env.allowed_actions
+    )
+
+
+def _meta(env: TabularMDP, seed: int) -> MetaController:
+    experts = [
+        MBExpert(env.n_states, env.n_actions, MBExpertConfig(budget=30), _rng(seed + 1)),
+        MFExpert(env.n_states, env.n_actions, MFExpertConfig(replay=True), _rng(seed + 2)),
+    ]
+    return MetaController(experts, EntropyAndCost(), env.n_states, env.n_actions, _rng(seed))
+
+
+def _check_tabular(agent: Any, metrics: dict[str, float], lengths: list[int]) -> None:
+    assert metrics["train/mean_abs_td"] >= 0.0 and math.isfinite(metrics["train/mean_abs_td"])
+
+
+def _check_replay(agent: Any, metrics: dict[str, float], lengths: list[int]) -> None:
+    # one online update per transition of the last episode (E3's MB expert has none)
+    assert metrics["train/steps"] == lengths[-1]
+    online = lengths[-1] if getattr(agent.config, "online_backup", True) else 0
+    assert metrics["train/online_updates"] == online
+    assert metrics["replay/backups"] == sum(c.backups for c in agent.phase_costs)
+    assert metrics["replay/phases"] == len(agent.phase_costs)
+    fired = 1 if agent.trigger.kind == "end_of_trial" else lengths[-1]
+    assert metrics["replay/phases"] == (0 if agent.trigger.kind == "never" else fired)
+
+
+def _check_expert(agent: Any, metrics: dict[str, float], lengths: list[int]) -> None:
+    assert metrics["plan/backups"] == agent._backups and metrics["plan/backups"] >= 0
+
+
+def _check_meta(agent: Any, metrics: dict[str, float], lengths: list[int]) -> None:
+    # one decision per begin_episode and per step, over every episode so far
+    assert metrics["mb/decisions"] + metrics["mf/decisions"] == sum(lengths)
+    assert metrics["mb/backups"] + metrics["mf/backups"] > 0  # both planned on first visits
+
+
+VI = ModelBasedConfig(
+    planner="value_iteration",
+    online_backup=False,
+    stop=StopConfig("bellman_residual", 0.01),
+    trigger=Trigger("every_step"),
+    budget=50,
+)
+
+CASES = [
+    Case(f"tabular-{algorithm}-{exploration}",
+         _tabular(TabularAgentConfig(algorithm=algorithm, exploration=exploration)),
+         frozenset({"train/mean_abs_td"}), lambda a: np.concatenate([a.q.ravel(), a.v]),
+         check=_check_tabular)
+    for algorithm in ("q-learning", "sarsa", "expected-sarsa", "actor-critic")
+    for exploration in ("softmax", "epsilon-greedy")
+] + [
+    Case(f"q-replay-{replay}",
+         _qreplay(QReplayConfig(replay=replay, buffer_size=20, stop=StopConfig(
+             "sum_delta", 0.001, max_passes=30), budget=None if replay != "dyna" else 10)),
+         frozenset(REPLAY_KEYS), lambda a: a.q, check=_check_replay, planner=True)
+    for replay in ("none", "backward", "shuffled", "uniform", "prioritized", "dyna")
+] + [
+    Case("model-based-sweeping", _model_based(ModelBasedConfig(queue_capacity=10)),
+         frozenset(REPLAY_KEYS), lambda a: a.q, check=_check_replay, planner=True),
+    Case("model-based-value-iteration", _model_based(VI), frozenset(REPLAY_KEYS), lambda a: a.q,
+         check=_check_replay, planner=True),
+    Case("dyna-q",
+         lambda env, seed: DynaQAgent(env.n_states, env.n_actions, DynaQConfig(planning_steps=5),
+                                      _rng(seed), env.allowed_actions),
+         frozenset(REPLAY_KEYS), lambda a: a.q, check=_check_replay, planner=True),
+    Case("mf-expert",
+         lambda env, seed: MFExpert(env.n_states, env.n_actions, MFExpertConfig(replay=True),
+                                    _rng(seed)),
+         frozenset({"plan/backups"}), lambda a: a.q_values, masks=False, per_episode=False,
+         check=_check_expert),
+    Case("mb-expert",
+         lambda env, seed: MBExpert(env.n_states, env.n_actions, MBExpertConfig(), _rng(seed)),
+         frozenset({"plan/backups"}), lambda a: a.q_values, masks=False, per_episode=False,
+         check=_check_expert),
+    Case("meta-controller", _meta,
+         frozenset({"mb/backups", "mb/decisions", "mf/backups", "mf/decisions"}),
+         lambda a: np.stack([e.q_values for e in a.experts]), masks=False, per_episode=False,
+         check=_check_meta),
+]  # fmt: skip
+BY_ID = {case.id: case for case in CASES}
+_FIRST_OF_CLASS: dict[type, Case] = {}
+for _case in CASES:
+    _FIRST_OF_CLASS.setdefault(type(_case.build(_case.env, 0)), _case)
+ONE_PER_CLASS = list(_FIRST_OF_CLASS.values())
+
+
+def _ids(cases: list[Case]) -> list[str]:
+    return [case.id for case in cases]
+
+
+@dataclass
+class Episodes:
+    actions: list[list[int]] = field(default_factory=list)
+    lengths: list[int] = field(default_factory=list)
+    metrics: list[dict[str, float]] = field(default_factory=list)
+
+
+def run(case: Case, seed: int, episodes: int = EPISODES) -> tuple[Any, Episodes]:
+    """The protocol, in order: begin_episode, step*, end_episode, then metrics."""
+    env, agent = case.env, case.build(case.env, seed)
+    out = Episodes()
+    for episode in range(episodes):
+        obs, info = env.reset(seed=100 + episode)
+        s = int(obs)
+        action = agent.begin_episode(s, info)
+        actions = []
+        for t in range(MAX_STEPS):
+            assert isinstance(action, int | np.integer) and not isinstance(action, bool)
+            assert 0 <= action < env.n_actions and env.allowed_actions[s, action], (s, action)
+            actions.append(int(action))
+            obs, reward, terminated, truncated, info = env.step(action)
+            s = int(obs)
+            if terminated or truncated or t == MAX_STEPS - 1:
+                assert agent.end_episode(float(reward), s, terminated) is None
+                break
+            action = agent.step(float(reward), s, info)
+        out.actions.append(actions)
+        out.lengths.append(len(actions))
+        out.metrics.append(agent.metrics())
+    return agent, out
+
+
+# --- the lifecycle and the metrics -------------------------------------------------------------
+
+
+@pytest.mark.parametrize("case", CASES, ids=_ids(CASES))
+def test_protocol_order_and_documented_metrics(case: Case) -> None:
+    agent, episodes = run(case, seed=0)
+    assert isinstance(agent, Agent)
+    for metrics in episodes.metrics:
+        assert set(metrics) == case.keys
+        for key, value in metrics.items():
+            assert re.fullmatch(r"[a-z][a-z0-9_]*/[a-z][a-z0-9_]*", key), key
+            assert type(value) is float, (key, type(value))
+    if case.check is not None:
+        case.check(agent, episodes.metrics[-1], episodes.lengths)
+    if case.per_episode:  # a fresh agent's first episode reports the same as this one's first
+        first = dict(episodes.metrics[0])
+        _, alone = run(case, seed=0, episodes=1)
+        first.pop("replay/seconds", None)
+        again = dict(alone.metrics[0])
+        again.pop("replay/seconds", None)
+        assert first == again
+    else:  # documented totals since construction: they never decrease
+        for key in case.keys:
+            series = [m[key] for m in episodes.metrics]
+            assert series == sorted(series), key
+
+
+@pytest.mark.parametrize(
+    "case", [c for c in CASES if c.masks], ids=_ids([c for c in CASES if c.masks])
+)
+def test_masked_actions_are_never_chosen(case: Case) -> None:
+    agent = case.build(case.env, 3)
+    for s, a in DISALLOWED:
+        for _ in range(50):
+            assert agent.begin_episode(s, {}) != a
+
+
+PLANNER_SHAPED = [c for c in CASES if isinstance(c.build(c.env, 0), Planner)]
+
+
+@pytest.mark.parametrize("case", PLANNER_SHAPED, ids=_ids(PLANNER_SHAPED))
+def test_what_passes_for_a_planner_plans_within_a_budget(
+    case: Case, request: pytest.FixtureRequest
+) -> None:
+    if not case.planner:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=(
+            "src: the experts' plan(state) -> int (the Expert protocol) makes isinstance(x, "
+            "Planner) true, but Planner.plan(budget) returns the phase's cost as metrics")))  # fmt: skip
+    agent, _ = run(case, seed=0)
+    cost = agent.plan(budget=2)
+    assert set(cost) == PLAN_KEYS and all(type(v) is float for v in cost.values())
+    assert 0.0 <= cost["plan/backups"] <= 2.0
+    assert agent.plan(budget=0)["plan/backups"] == 0.0
+
+
+# --- determinism --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("case", CASES, ids=_ids(CASES))
+def test_same_seed_same_run_and_different_seed_different_run(case: Case) -> None:
+    agent_1, one = run(case, seed=5)
+    agent_2, two = run(case, seed=5)
+    assert one.actions == two.actions
+    np.testing.assert_array_equal(case.q(agent_1), case.q(agent_2))
+    _, other = run(case, seed=6)
+    # every agent here decides stochastically (softmax or epsilon-greedy)
+    assert other.actions != one.actions
+
+
+# --- bad arguments ------------------------------------------------------------------------------
+
+_WRAPS = "a negative state silently indexes the last row (numpy/list wrap-around)"
+KNOWN_GAPS = {
+    ("begin_episode", "TabularAgent"): f"IndexError for n_states; {_WRAPS}",
+    ("begin_episode", "QReplayAgent"): f"IndexError for n_states; {_WRAPS}",
+    ("begin_episode", "ModelBasedAgent"): f"IndexError for n_states; {_WRAPS}",
+    ("begin_episode", "DynaQAgent"): f"IndexError for n_states; {_WRAPS}",
+    ("begin_episode", "MFExpert"): f"IndexError for n_states; {_WRAPS}",
+    ("begin_episode", "MBExpert"): f"IndexError for n_states; {_WRAPS}",
+    ("begin_episode", "MetaController"): f"IndexError for n_states; {_WRAPS}",
+    ("step", "TabularAgent"): f"IndexError for n_states; {_WRAPS}",
+    ("step", "MFExpert"): f"IndexError for n_states; {_WRAPS}",
+    ("step", "MBExpert"): f"IndexError for n_states; {_WRAPS}",
+    ("step", "MetaController"): f"IndexError for n_states; {_WRAPS}",
+    ("end_episode", "TabularAgent"): f"IndexError for n_states; {_WRAPS}",
+    ("end_episode", "MFExpert"): f"IndexError for n_states; {_WRAPS}",
+    ("end_episode", "MBExpert"): f"IndexError for n_states; {_WRAPS}",
+    ("end_episode", "MetaController"): f"IndexError for n_states; {_WRAPS}",
+    ("learn", "MFExpert"): "IndexError for n_actions; action -1 updates the last action",
+    ("learn", "MBExpert"): "IndexError for n_actions; action -1 is stored as the last action",
+    ("plan", "QReplayAgent-none"): "replay='none' returns a zero cost for budget=-1 unchecked",
+}
+
+
+def _gap(request: pytest.FixtureRequest, call: str, owner: str) -> None:
+    reason = KNOWN_GAPS.get((call, owner))
+    if reason is not None:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=f"src: {owner}.{call}: {reason}"))
+
+
+CALLS: dict[str, Callable[[Any, int], Any]] = {
+    "begin_episode": lambda agent, s: agent.begin_episode(s, {}),
+    "step": lambda agent, s: (agent.begin_episode(0, {}), agent.step(0.0, s, {})),
+    "end_episode": lambda agent, s: (agent.begin_episode(0, {}), agent.end_episode(0.0, s, True)),
+}
+
+
+@pytest.mark.parametrize("call", list(CALLS))
+@pytest.mark.parametrize("case", ONE_PER_CLASS, ids=_ids(ONE_PER_CLASS))
+def test_an_observation_outside_the_state_space_raises(
+    case: Case, call: str, request: pytest.FixtureRequest
+) -> None:
+    _gap(request, call, type(case.build(case.env, 0)).__name__)
+    for bad in (N_STATES, N_STATES + 7, -1):
+        agent = case.build(case.env, 0)
+        with pytest.raises(ValueError, match="state|observation"):
+            CALLS[call](agent, bad)
+        np.testing.assert_array_equal(case.q(agent), case.q(case.build(case.env, 0)))
+
+
+LEARNERS = [c for c in ONE_PER_CLASS if hasattr(c.build(c.env, 0), "observe")
+            or hasattr(c.build(c.env, 0), "learn")]  # fmt: skip
+
+
+@pytest.mark.parametrize("case", LEARNERS, ids=_ids(LEARNERS))
+def test_a_transition_outside_the_action_space_raises(
+    case: Case, request: pytest.FixtureRequest
+) -> None:
+    agent = case.build(case.env, 0)
+    method = "observe" if hasattr(agent, "observe") else "learn"
+    _gap(request, method, type(agent).__name__)
+    for bad in (N_ACTIONS, -1):
+        agent = case.build(case.env, 0)
+        with pytest.raises(ValueError, match="action|outside"):
+            getattr(agent, method)(0, bad, 1.0, 1)
+        np.testing.assert_array_equal(case.q(agent), case.q(case.build(case.env, 0)))
+
+
+IMPOSSIBLE = [
+    # (id, constructor, the name the message must contain)
+    ("tabular-alpha-above-1", lambda: TabularAgentConfig(alpha=1.5), "alpha"),
+    ("tabular-alpha-negative", lambda: TabularAgentConfig(alpha=-0.1), "alpha"),
+    ("tabular-gamma-above-1", lambda: TabularAgentConfig(gamma=1.5), "gamma"),
+    ("tabular-beta-negative", lambda: TabularAgentConfig(beta=-1.0), "beta"),
+    ("tabular-epsilon-above-1", lambda: TabularAgentConfig(epsilon=2.0), "epsilon"),
+    ("q-replay-alpha-zero", lambda: QReplayConfig(alpha=0.0), "alpha"),
+    ("q-replay-alpha-above-1", lambda: QReplayConfig(alpha=1.5), "alpha"),
+    ("q-replay-gamma-above-1", lambda: QReplayConfig(gamma=1.01), "gamma"),
+    ("q-replay-negative-budget", lambda: QReplayConfig(budget=-1), "budget"),
+    ("q-replay-empty-buffer", lambda: QReplayConfig(buffer_size=0), "buffer_size"),
+    ("model-based-gamma-above-1", lambda: ModelBasedConfig(gamma=1.5), "gamma"),
+    ("model-based-negative-budget", lambda: ModelBasedConfig(budget=-3), "budget"),
+    ("model-based-empty-queue", lambda: ModelBasedConfig(queue_capacity=0), "queue_capacity"),
+    ("dyna-q-alpha-zero", lambda: DynaQConfig(alpha=0.0), "alpha"),
+    ("dyna-q-negative-planning-steps", lambda: DynaQConfig(planning_steps=-1), "planning_steps"),
+    ("mf-expert-alpha-zero", lambda: MFExpertConfig(alpha=0.0), "alpha"),
+    ("mf-expert-alpha-above-1", lambda: MFExpertConfig(alpha=1.2), "alpha"),
+    ("mf-expert-negative-budget", lambda: MFExpertConfig(replay_budget=-1), "replay_budget"),
+    ("mf-expert-empty-buffer", lambda: MFExpertConfig(buffer_size=0), "buffer_size"),
+    ("mb-expert-negative-budget", lambda: MBExpertConfig(budget=-1), "budget"),
+    ("mb-expert-gamma-1", lambda: MBExpertConfig(gamma=1.0), "gamma"),
+    ("mb-expert-empty-window", lambda: MBExpertConfig(window=0), "window"),
+    ("meta-controller-filter-weight", lambda: _meta_with(filter_weight=1.5), "filter_weight"),
+    ("meta-controller-no-expert", lambda: MetaController([], EntropyAndCost(), 5, 3, _rng(0)),
+     "expert"),
+    ("meta-controller-cost", lambda: _meta_with(cost="seconds"), "cost"),
+    ("tabular-alpha-zero", lambda: TabularAgentConfig(alpha=0.0), "alpha"),
+]  # fmt: skip
+ALPHA_ZERO = pytest.mark.xfail(
+    strict=True,
+    reason="src: TabularAgentConfig accepts alpha = 0 "
+    "(checks [0, 1]); the replay agents and the experts require (0, 1]",
+)
+
+
+def _meta_with(**kwargs: Any) -> MetaController:
+    expert = MFExpert(5, 3, MFExpertConfig(), _rng(0))
+    return MetaController([expert], EntropyAndCost(), 5, 3, _rng(0), **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("make", "name"),
+    [pytest.param(make, name, id=id_, marks=[ALPHA_ZERO] if id_ == "tabular-alpha-zero" else [])
+     for id_, make, name in IMPOSSIBLE],
+)  # fmt: skip
+def test_impossible_parameters_raise_a_value_error_naming_them(make: Any, name: str) -> None:
+    with pytest.raises(ValueError, match=re.escape(name)):
+        make()
+
+
+PLANNERS = [c for c in CASES if c.planner]
+
+
+@pytest.mark.parametrize("case", PLANNERS, ids=_ids(PLANNERS))
+def test_a_negative_planning_budget_raises(case: Case, request: pytest.FixtureRequest) -> None:
+    if case.id == "q-replay-none":
+        _gap(request, "plan", "QReplayAgent-none")
+    agent, _ = run(case, seed=0, episodes=1)
+    with pytest.raises(ValueError, match="budget"):
+        agent.plan(budget=-1)
+
+
+# --- the suite covers every agent ---------------------------------------------------------------
+
+PROTOCOL_METHODS = ("begin_episode", "step", "end_episode", "metrics")
+
+
+def _implements_agent(cls: type) -> bool:
+    if getattr(cls, "_is_protocol", False) or cls.__name__.startswith("_"):
+        return False
+    return all(callable(getattr(cls, name, None)) for name in PROTOCOL_METHODS)
+
+
+def test_every_agent_class_is_in_the_suite() -> None:
+    in_suite = {type(case.build(case.env, 0)) for case in CASES}
+    found: set[type] = set()
+    for module_info in pkgutil.walk_packages(neurorl.agents.__path__, "neurorl.agents."):
+        module = importlib.import_module(module_info.name)
+        for _, cls in inspect.getmembers(module, inspect.isclass):
+            if cls.__module__ == module.__name__ and _implements_agent(cls):
+                found.add(cls)
+    missing = sorted(cls.__qualname__ for cls in found - in_suite)
+    assert not missing, f"Agent classes without a contract case: {missing}"
+    assert in_suite <= found  # and every case's class is a library agent
+    assert {cls.__name__ for cls in found} >= {"TabularAgent", "QReplayAgent", "ModelBasedAgent",
+                                               "DynaQAgent", "MFExpert", "MBExpert",
+                                               "MetaController"}  # fmt: skip
+
+
+def test_no_agent_lifecycle_outside_the_agents_package() -> None:
+    # a class anywhere in the library that defines begin_episode is an agent (or its base)
+    in_suite = {cls for case in CASES for cls in type(case.build(case.env, 0)).__mro__}
+    names = {(cls.__module__, cls.__name__) for cls in in_suite}
+    root = Path(neurorl.__file__).parent
+    strays = []
+    for path in sorted(root.rglob("*.py")):
+        source = path.read_text(encoding="utf-8")
+        if "def begin_episode" not in source:
+            continue
+        tree = ast.parse(source)
+        module = ".".join(("neurorl", *path.relative_to(root).with_suffix("").parts))
+        module = module.removesuffix(".__init__")
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.ClassDef):
+                continue
+            methods = {n.name for n in node.body if isinstance(n, ast.FunctionDef)}
+            bases = {getattr(b, "id", getattr(b, "attr", "")) for b in node.bases}
+            if "begin_episode" in methods and "Protocol" not in bases:
+                if (module, node.name) not in names:
+                    strays.append(f"{module}.{node.name}")
+    assert not strays, f"classes with an Agent lifecycle but no contract case: {strays}"
