@@ -201,6 +201,15 @@ def data_path(*parts: str) -> Path:
     return path
 
 
+def data_folder(name: str, data_dir: Path | str | None = None) -> Path:
+    """The folder of data set ``name``: ``data_dir`` when given, else the data folder's own.
+
+    ``data_dir`` is laid out like the bundled ``name`` folder (a user's own robot data); without
+    it the folder comes from :func:`data_path` (bundled, or ``$NEURORL_DATA``).
+    """
+    return Path(data_dir) if data_dir is not None else data_path(name)
+
+
 def sha256_of(path: Path) -> str:
     """Hex SHA-256 of a file."""
     return hashlib.sha256(path.read_bytes()).hexdigest()

@@ -25,7 +25,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from neurorl.data import data_path
+from neurorl.data import data_folder
 from neurorl.robot.formats import RobotDataError
 
 UInt8Array = NDArray[np.uint8]
@@ -246,13 +246,9 @@ def circular_arena_map(
     return OccupancyMap(image=stored, resolution=scale, origin=origin, path=Path(pgm_path))
 
 
-def _folder(data_dir: Path | str | None, name: str) -> Path:
-    return Path(data_dir) if data_dir is not None else data_path(name)
-
-
 def circular_maze_map(data_dir: Path | str | None = None) -> OccupancyMap:
     """``map1.pgm`` registered to the circular maze's cell centres (figure background)."""
-    return circular_arena_map(_folder(data_dir, "Massi2022") / "map1.pgm")
+    return circular_arena_map(data_folder("Massi2022", data_dir) / "map1.pgm")
 
 
 def realistic_world_map(data_dir: Path | str | None = None) -> OccupancyMap:
@@ -260,5 +256,5 @@ def realistic_world_map(data_dir: Path | str | None = None) -> OccupancyMap:
 
     The PGM is read with its first row at the bottom (see the module docstring).
     """
-    folder = _folder(data_dir, "combining_MB_MF_replay") / "mapDataPath"
+    folder = data_folder("combining_MB_MF_replay", data_dir) / "mapDataPath"
     return load_ros_map(folder / "mymap.yaml", first_row="bottom")

@@ -16,7 +16,7 @@ estimated from, the cell centres ``state_coords`` (metres, for figures) and the 
 entropy of Eq. 5 (:attr:`RobotMDP.entropy`). Occupancy maps for figure backgrounds:
 :func:`~neurorl.robot.maps.circular_maze_map`, :func:`~neurorl.robot.maps.realistic_world_map`.
 
-Data are read at run time from ``neurorl.data.data_path`` (``$NEURORL_DATA`` overrides), or
+Data are read at run time through ``neurorl.data.data_folder`` (``$NEURORL_DATA`` overrides), or
 from ``data_dir`` when given (a folder laid out like the bundled ``Massi2022`` or
 ``combining_MB_MF_replay`` folders).
 """
@@ -30,7 +30,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from neurorl.data import data_path
+from neurorl.data import data_folder
 from neurorl.envs import TabularMDP
 from neurorl.robot import model
 from neurorl.robot.formats import (
@@ -155,13 +155,9 @@ def mdp_from_counts(
     )
 
 
-def _folder(data_dir: Path | str | None, name: str) -> Path:
-    return Path(data_dir) if data_dir is not None else data_path(name)
-
-
 def circular_maze_counts(data_dir: Path | str | None = None) -> FloatArray:
     """Counts ``(36, 8, 36)`` of the circular maze: ``transitions.txt`` cropped to 36 states."""
-    raw = load_transition_counts(_folder(data_dir, "Massi2022") / "transitions.txt")
+    raw = load_transition_counts(data_folder("Massi2022", data_dir) / "transitions.txt")
     return model.crop_counts(raw.counts, CIRCULAR_N_STATES)
 
 
@@ -184,7 +180,7 @@ def circular_maze_transition(
     """
     if world not in ("deterministic", "stochastic"):
         raise ValueError(f"world must be 'deterministic' or 'stochastic', got {world!r}")
-    folder = _folder(data_dir, "Massi2022")
+    folder = data_folder("Massi2022", data_dir)
     if source == "tables":
         return load_transition_table(
             folder / f"transitions_{world}.txt", n_states=CIRCULAR_N_STATES
@@ -222,7 +218,7 @@ def circular_maze(
     Returns:
         A :class:`RobotMDP` with ``allowed_actions`` False on (18, 2) and (35, 7).
     """
-    folder = _folder(data_dir, "Massi2022")
+    folder = data_folder("Massi2022", data_dir)
     counts = circular_maze_counts(folder)
     transition = circular_maze_transition(world, tie_rule=tie_rule, source=source, data_dir=folder)
     reward, terminal = _terminal_goal(goal, CIRCULAR_N_STATES, reward_value)
@@ -266,7 +262,7 @@ def realistic_world(
     Returns:
         A continuing-task :class:`RobotMDP` (no terminal state), all 8 actions allowed.
     """
-    folder = _folder(data_dir, "combining_MB_MF_replay")
+    folder = data_folder("combining_MB_MF_replay", data_dir)
     counts = load_realistic_world(folder / "realisticWorld").counts
     n_states = counts.shape[0]
     keys = load_key_states(folder / "keyStates.txt", n_states=n_states)

@@ -47,22 +47,23 @@ def run_reproduction(
     Each experiment gets its results directory ``out/<name>``; a directory that holds another
     run is refused. The report is rendered by :func:`neurorl.analysis.report.write_report`.
     """
-    if target not in reproductions():
-        raise KeyError(f"unknown reproduction {target!r}; valid: {sorted(reproductions())}")
+    groups = reproductions()
+    if target not in groups:
+        raise KeyError(f"unknown reproduction {target!r}; valid: {sorted(groups)}")
     generated = now_iso()
     executor = executor_factory()  # one pool for all experiments: workers start once
     try:
-        sections = _run_all(target, out, quick, seed, executor)
+        sections = _run_all(groups[target], out, quick, seed, executor)
     finally:
         executor.close()
     return Report(target, generated, seed, quick, tuple(sections))
 
 
 def _run_all(
-    target: str, out: Path, quick: bool, seed: int, executor: Executor
+    experiments: list[Experiment], out: Path, quick: bool, seed: int, executor: Executor
 ) -> list[ExperimentSection]:
     sections: list[ExperimentSection] = []
-    for exp in reproductions()[target]:
+    for exp in experiments:
         if quick and not exp.in_quick_reproduction:
             sections.append(ExperimentSection(exp.name, exp.description, skipped=True))
             continue
