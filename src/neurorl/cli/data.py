@@ -7,17 +7,14 @@ from typing import Annotated
 
 import typer
 
+from neurorl.cli.errors import fail, message_of
+
 COMMAND_NAME = "data"
 app = typer.Typer(
     help="The experiment data bundled with neurorl: list, export, check.",
     no_args_is_help=True,
     add_completion=False,
 )
-
-
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(code=2)
 
 
 @app.command("list")
@@ -59,8 +56,7 @@ def export(
     try:
         written = export_data(directory, overwrite=overwrite)
     except FileExistsError as exc:
-        _fail(str(exc))
-        return
+        fail(message_of(exc), exc=exc)
     typer.echo(f"wrote {len(written)} files to {directory}")
     typer.echo(f"use it with: export {ENV_VAR}={directory.resolve()}")
 
@@ -80,6 +76,5 @@ def check(
         root = directory if directory is not None else data_root()
         checked = check_data_folder(root)
     except (OSError, ValueError) as exc:
-        _fail(str(exc))
-        return
+        fail(message_of(exc), exc=exc)
     typer.echo(f"{root}: {len(checked)} files checked, all valid")

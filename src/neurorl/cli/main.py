@@ -17,6 +17,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from neurorl.cli.errors import fail, message_of, set_debug
 from neurorl.runner.executors import make_executor
 from neurorl.runner.registry import (
     Experiment,
@@ -31,15 +32,12 @@ app = typer.Typer(
     help="neurorl: neuro-inspired reinforcement learning.",
     no_args_is_help=True,
     add_completion=False,
+    # Errors are reported by neurorl.cli.errors.fail; an unexpected one keeps Python's plain
+    # traceback rather than rich's, whose markup would reflow file names and line numbers.
+    pretty_exceptions_enable=False,
 )
-console = Console(stderr=True)
 
 _COMMON = {"seed", "out", "quick", "set", "variant", "workers", "scheduler", "resume", "no-figures"}
-
-
-def _fail(message: str) -> None:
-    console.print(f"[red]error:[/red] {message}")
-    raise typer.Exit(code=2)
 
 
 def _print_version(value: bool) -> None:
@@ -61,8 +59,13 @@ def _main_options(
             help="print the version (from the package metadata) and exit",
         ),
     ] = False,
+    debug: Annotated[
+        bool,
+        typer.Option("--debug", help="show the traceback behind an error"),
+    ] = False,
 ) -> None:
     """neurorl: neuro-inspired reinforcement learning."""
+    set_debug(debug)
 
 
 @app.command("list")
@@ -82,17 +85,17 @@ def _parse_extra(args: list[str], experiment: Experiment) -> dict[str, str]:
     while i < len(args):
         token = args[i]
         if not token.startswith("--"):
-            _fail(f"unexpected argument {token!r}")
+            fail(f"unexpected argument {token!r}")
         name, _, value = token[2:].partition("=")
         if name not in experiment.cli_aliases:
-            _fail(
+            fail(
                 f"{experiment.name}: unknown option --{name}; options of this experiment: "
                 f"{['--' + v for v in valid]} plus the common ones "
                 f"{['--' + c for c in sorted(_COMMON)]}; any config key with --set key=value"
             )
         if not value:
             if i + 1 >= len(args):
-                _fail(f"option --{name} needs a value")
+                fail(f"option --{name} needs a value")
             value = args[i + 1]
             i += 1
         overrides[experiment.cli_aliases[name]] = value
@@ -143,7 +146,7 @@ def run(
         if resume is not None:
             experiment, config, seed = resume_config(resume)
             if experiment.name != name:
-                _fail(f"{resume} holds a run of {experiment.name!r}, not {name!r}")
+                fail(f"{resume} holds a run of {experiment.name!r}, not {name!r}")
             out = resume
             saved_variant = ResultsDir(resume).config().get("variant")
         else:
@@ -168,8 +171,7 @@ def run(
         finally:
             executor.close()
     except (KeyError, ValueError, RunError, FileNotFoundError) as exc:
-        _fail(str(exc.args[0]) if exc.args else str(exc))
-        return
+        fail(message_of(exc), exc=exc)
     typer.echo(f"results: {results.path}")
     for fig in sorted(results.figures_dir.glob("*")):
         typer.echo(f"figure: {fig}")
@@ -183,8 +185,7 @@ def plot(directory: Annotated[Path, typer.Argument(help="a results directory")])
         experiment = get_experiment(results.config()["experiment"])
         figures = experiment.plot(results)
     except (KeyError, FileNotFoundError) as exc:
-        _fail(str(exc.args[0]) if exc.args else str(exc))
-        return
+        fail(message_of(exc), exc=exc)
     for fig in figures:
         typer.echo(f"figure: {fig}")
 
@@ -204,7 +205,7 @@ def reproduce(
 
     available = reproductions()
     if target not in available:
-        _fail(f"unknown reproduction {target!r}; valid: {sorted(available)}")
+        fail(f"unknown reproduction {target!r}; valid: {sorted(available)}")
     out = out or Path("results") / target
     try:
         collected = run_reproduction(
@@ -215,8 +216,7 @@ def reproduce(
             executor_factory=lambda: make_executor(workers, scheduler),
         )
     except (RunError, FileExistsError) as exc:
-        _fail(str(exc))
-        return
+        fail(message_of(exc), exc=exc)
     report = write_report(collected, out)
     typer.echo(f"report: {report}")
     typer.echo(f"page: {out / 'report.html'}")

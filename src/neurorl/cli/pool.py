@@ -9,17 +9,14 @@ from typing import Annotated
 
 import typer
 
+from neurorl.cli.errors import fail, message_of
+
 COMMAND_NAME = "pool"
 app = typer.Typer(
     help="The billiards (pool) task: simulate, build-mdp, analyse.",
     no_args_is_help=True,
     add_completion=False,
 )
-
-
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(code=2)
 
 
 @app.command("simulate")
@@ -35,8 +32,7 @@ def simulate(
     try:
         config = StudyConfig(n_participants=participants)
     except ValueError as exc:
-        _fail(str(exc))
-        return
+        fail(message_of(exc), exc=exc)
     recorder = RecorderConfig()
     frame, truth = generate_study(config, recorder, seed)
     meta = {
@@ -92,8 +88,7 @@ def build_mdp(
         dataset, report = build(load_recordings(data), config)
         path = dataset.save(out)
     except (RecordingError, HitNotFoundError, ValueError) as exc:
-        _fail(str(exc))
-        return
+        fail(message_of(exc), exc=exc)
     typer.echo(
         f"dataset: {path} ({report.n_episodes} episodes of {n_before + n_after} steps, state dim {dataset.observation_dim})"
     )
@@ -116,8 +111,7 @@ def analyse(
     try:
         summary = run_analysis(load_recordings(data), out)
     except (RecordingError, ValueError) as exc:
-        _fail(str(exc))
-        return
+        fail(message_of(exc), exc=exc)
     for row in summary["ttests"]:
         typer.echo(
             f"theta t-test at frame {row['frame']:+d}: t = {row['t']:.3f}, p = {row['p']:.3g}"

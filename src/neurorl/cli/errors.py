@@ -1,0 +1,60 @@
+"""How every ``neurorl`` command reports an error: one plain line on stderr, then a clear exit.
+
+The message is printed as plain text, never through rich's markup or emoji parsing: rich
+turns ``file.txt:100:`` into an emoji and ``[bold]`` into formatting, so a file name and line
+number in an error would be lost or garbled. The traceback of the exception behind an error is
+shown only with ``neurorl --debug`` (or ``NEURORL_DEBUG=1``); ``run.log`` keeps the details.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import traceback
+from typing import NoReturn
+
+import typer
+
+USAGE_ERROR = 2
+"""Exit status of bad input: an unknown name, a malformed value, a data file that fails checks."""
+INTERRUPTED = 130
+"""Exit status of a run stopped by SIGINT or SIGTERM (128 + SIGINT, as shells report Ctrl-C)."""
+
+_debug = False
+
+
+def set_debug(enabled: bool) -> None:
+    """Show tracebacks with errors (set by the ``--debug`` option of ``neurorl``)."""
+    global _debug
+    _debug = enabled
+
+
+def debug_enabled() -> bool:
+    """Whether errors come with their traceback (``--debug`` or ``NEURORL_DEBUG=1``)."""
+    return _debug or os.environ.get("NEURORL_DEBUG", "") not in ("", "0")
+
+
+def message_of(exc: BaseException) -> str:
+    """The text of an exception as a user should read it.
+
+    ``KeyError`` wraps its message in quotes when printed with ``str``; its first argument is
+    the message itself.
+    """
+    if isinstance(exc, KeyError) and exc.args:
+        return str(exc.args[0])
+    return str(exc) or type(exc).__name__
+
+
+def fail(message: str, *, code: int = USAGE_ERROR, exc: BaseException | None = None) -> NoReturn:
+    """Print ``error: MESSAGE`` on stderr and exit with ``code``.
+
+    Args:
+        message: the whole message, printed verbatim (no markup, no emoji codes).
+        code: the exit status (:data:`USAGE_ERROR` unless the caller knows better).
+        exc: the exception behind the error; its traceback is printed first with ``--debug``.
+    """
+    if exc is not None and debug_enabled():
+        sys.stderr.write("".join(traceback.format_exception(exc)))
+    typer.secho("error: ", fg=typer.colors.RED, err=True, nl=False)
+    typer.echo(message, err=True)
+    raise typer.Exit(code=code)
