@@ -9,14 +9,23 @@ so data builders (``neurorl.pool``) need no torch. The deep parts are imported e
 
 from neurorl.offline.dataset import OfflineDataset, from_minari
 from neurorl.offline.episodes import DatasetValidationError, Episode, Transitions
-from neurorl.offline.normalization import Normalizer, normalized_transitions
+from neurorl.offline.normalization import (
+    ActionBoundsWarning,
+    ActionClipReport,
+    Normalizer,
+    action_clip_report,
+    normalized_transitions,
+)
 
 __all__ = [
+    "ActionBoundsWarning",
+    "ActionClipReport",
     "DatasetValidationError",
     "Episode",
     "Normalizer",
     "OfflineDataset",
     "Transitions",
+    "action_clip_report",
     "from_minari",
     "normalized_transitions",
 ]

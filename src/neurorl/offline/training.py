@@ -41,7 +41,11 @@ from neurorl.offline.algorithms import (
 )
 from neurorl.offline.cql import CQLConfig
 from neurorl.offline.dataset import OfflineDataset
-from neurorl.offline.normalization import Normalizer, normalized_transitions
+from neurorl.offline.normalization import (
+    Normalizer,
+    action_clip_report,
+    normalized_transitions,
+)
 from neurorl.offline.policy import SavedPolicy, export_policy
 from neurorl.offline.sampler import TransitionSampler
 from neurorl.offline.td3_bc import TD3BCConfig
@@ -153,10 +157,17 @@ class Trainer:
         )
         self.test_indices = [int(i) for i in test_idx]
         self.train_set, self.test_set = dataset.subset(train_idx), dataset.subset(test_idx)
-        self.normalizer = Normalizer.fit(self.train_set, self.train_config.state_normalization)
+        self.normalizer = Normalizer.fit(
+            self.train_set,
+            self.train_config.state_normalization,
+            env_bounds=env_action_bounds(dataset.env_id),
+        )
         self.agent = build_algorithm(
             algo, dataset.observation_dim, dataset.action_dim, algo_config, agent_seed
         )
+        raw_actions = np.concatenate([ep.actions for ep in self.train_set.episodes])
+        self.action_clipping = action_clip_report(raw_actions, self.normalizer)
+        """Logged training actions outside the action bounds (clipped; in config.json)."""
         transitions = normalized_transitions(self.train_set, self.normalizer)
         if self.train_config.reward_scale != 1.0:
             scaled = transitions.rewards * self.train_config.reward_scale
@@ -221,6 +232,7 @@ class Trainer:
             "dataset": self.dataset.describe(),
             "test_episodes": self.test_indices,
             "normalizer": self.normalizer.to_dict(),
+            "action_clipping": dataclasses.asdict(self.action_clipping),
         }
         write_json(self.out / "config.json", payload)  # atomic
         # versions, git revision, command line and seed beside the results, as for every run
@@ -305,6 +317,33 @@ class Trainer:
             out["eval/return"] = float(np.mean(returns))
             out["eval/return_std"] = float(np.std(returns))
         return out
+
+
+def env_action_bounds(env_id: str | None) -> tuple[list[float], list[float]] | None:
+    """``(low, high)`` of a Gymnasium env's finite Box action space, else None.
+
+    None when there is no env id, the id is not registered or the space is not a finite Box.
+    The trainer scales actions with these bounds when the dataset declares none.
+    """
+    if env_id is None:
+        return None
+    import gymnasium as gym
+
+    try:
+        spec = gym.spec(env_id)
+    except gym.error.Error:
+        return None  # e.g. the pool task's id, which is not a registered Gymnasium env
+    env = gym.make(spec)
+    try:
+        space = env.action_space
+        if not isinstance(space, gym.spaces.Box):
+            return None
+        low, high = np.asarray(space.low, float), np.asarray(space.high, float)
+    finally:
+        env.close()
+    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
+        return None
+    return low.tolist(), high.tolist()
 
 
 def rollout_returns(
