@@ -205,13 +205,38 @@ def test_cql_gap_on_constant_critic_with_importance_correction():
         ],
         1,
     )
-    expected = torch.logsumexp(3.0 - log_q, dim=1).mean() - 3.0
+    # the IS estimate of log int exp Q da is a sample *mean*: minus log(3N)
+    expected = torch.logsumexp(3.0 - log_q, dim=1).mean() - math.log(3 * n) - 3.0
     torch.testing.assert_close(loss.gap, expected.repeat(2))
     no_is = CQL.build(3, d_a, CQLConfig(hidden=(8,), importance_sampling=False), seed=0)
     no_is.critic = ConstantCritic(3.0)
     no_is.critic_target = ConstantCritic(3.0)
     gap = no_is.compute_critic_loss(batch).gap
     torch.testing.assert_close(gap, torch.full((2,), math.log(30.0)))
+
+
+@pytest.mark.parametrize("d_a", [1, 3])
+def test_cql_gap_of_a_constant_critic_is_the_log_volume_of_the_action_box(d_a):
+    """Q = c everywhere: log int_{[-1,1]^d} exp(c) da - c = d log 2, exactly, when every
+    sample's density is the uniform one (here the policy draws are replaced by uniform ones)."""
+    from neurorl.offline.cql import PolicyDraws
+    from neurorl.offline.nets import PolicySample
+
+    n, size = 10, 8
+    agent = CQL.build(3, d_a, CQLConfig(hidden=(8,), n_action_samples=n), seed=0)
+    agent.critic = ConstantCritic(-7.0)
+    agent.critic_target = ConstantCritic(-7.0)
+    batch = TransitionSampler(random_transitions(d_a=d_a), seed=0).sample(size)
+    gen = torch.Generator().manual_seed(3)
+
+    def uniform_draw(m):
+        actions = torch.rand((size, m, d_a), generator=gen) * 2 - 1
+        return PolicySample(actions, torch.full((size, m), -d_a * math.log(2.0)))
+
+    draws = PolicyDraws(uniform_draw(1), uniform_draw(n), uniform_draw(n))
+    gap = agent.compute_critic_loss(batch, draws).gap
+    # without the -log(3N) of the sample mean this would read d log 2 + log 30
+    torch.testing.assert_close(gap, torch.full((2,), d_a * math.log(2.0)))
 
 
 def test_tanh_gaussian_log_prob_matches_sample_density():
@@ -236,6 +261,26 @@ def test_cql_lagrange_is_an_explicit_step():
     value = float(agent.log_lagrange.detach())
     agent.compute_critic_loss(sampler.sample(32))
     assert float(agent.log_lagrange.detach()) == value
+
+
+@pytest.mark.parametrize(("threshold", "direction"), [(1e3, -1), (-1e3, +1)])
+def test_cql_lagrange_multiplier_moves_both_ways(threshold, direction):
+    """alpha' falls while w gap < tau_gap and rises while w gap > tau_gap, step after step.
+
+    On these data the gap is O(1) (|w gap| < 100 is checked), so a threshold of +-1000 fixes
+    the sign of w gap - tau_gap and hence of every dual-ascent step."""
+    config = CQLConfig(
+        hidden=(8,), lagrange=True, lagrange_lr=0.05, lagrange_threshold=threshold, cql_weight=5.0
+    )
+    agent = CQL.build(3, 2, config, seed=0)
+    sampler = TransitionSampler(random_transitions(), seed=0)
+    trajectory = [1.0]
+    for _ in range(5):
+        out = agent.update(sampler.sample(32))
+        assert abs(config.cql_weight * out["train/cql_gap"]) < 100
+        trajectory.append(out["train/alpha_prime"])
+    steps = np.diff(trajectory)
+    assert np.all(np.sign(steps) == direction), trajectory
 
 
 @pytest.mark.parametrize("algo", ["td3bc", "cql"])

@@ -14,12 +14,23 @@ spec (§3) fixed. One update, in order:
 
    over ``N`` uniform actions (:math:`q = 2^{-|A|}` on :math:`[-1,1]^{|A|}`), ``N`` actions from
    :math:`\pi(\cdot|s)` and ``N`` from :math:`\pi(\cdot|s')` (all scored at ``s``, log-densities
-   detached). Subtracting :math:`\log q` is the importance-sampling estimate of
-   :math:`\log\int\exp Q\,da` (report's formula after Listing 4.5); the constant
-   :math:`\log(3N)` of a sample mean is omitted (it has no gradient), as in CORL and BY571.
+   detached). With ``importance_sampling`` the sum over :math:`j` is the importance-sampling
+   estimate of :math:`\log\int\exp Q\,da` (report's formula after Listing 4.5) and therefore
+   includes the :math:`-T\log(3N)` of a sample mean,
+   :math:`T\log\frac{1}{3N}\sum_j\exp(\cdot)`. **Deviation:** CORL, BY571 and d3rlpy omit
+   that constant (it has no gradient), so their logged gap reads :math:`\log 30 \approx 3.40`
+   too high and, in the Lagrange variant, the threshold is compared with a shifted gap (with
+   :math:`w = 5` the omission adds :math:`5\log 30 = 17` against :math:`\tau_{gap} = 10`, so
+   :math:`\alpha'` can only grow). Here the gap means what it says: on a constant critic it is
+   :math:`\log\mathrm{vol}([-1,1]^{|A|}) = |A|\log 2` when all samples are uniform (tested).
+   Without ``importance_sampling`` the plain :math:`T\log\sum_j \exp(Q_j/T)` is kept.
    Loss: :math:`\sum_k \mathrm{MSE}_k + w\,\mathrm{gap}_k`, or with the Lagrange variant
-   :math:`\sum_k \mathrm{MSE}_k + \alpha'(w\,\mathrm{gap}_k - \tau_{gap})`. The weight is applied
-   once: the report's listing (from BY571) multiplies by ``w`` twice.
+   :math:`\sum_k \mathrm{MSE}_k + \alpha'(w\,\mathrm{gap}_k - \tau_{gap})` (spec §2.4, the
+   form of Kumar et al. 2020 Eq. 30 with the weight inside). **d3rlpy 2.8.1** writes
+   :math:`\alpha' w(\mathrm{gap}_k - \tau_{gap})` instead: there the threshold is on the gap
+   itself, here on the weighted gap, so d3rlpy's threshold 10 corresponds to
+   :math:`\tau_{gap} = 10 w` here (50 at w = 5), and the dual step size differs by the factor
+   w. The weight is applied once: the report's listing (from BY571) multiplies by ``w`` twice.
 2. **Actor.** :math:`\tilde a \sim \pi(\cdot|s)`,
    :math:`L_\pi = \mathbb E[\alpha\log\pi(\tilde a|s) - \min_k Q_k(s, \tilde a)]` (Listing 4.4),
    using the critics just updated.
@@ -92,7 +103,8 @@ class CQLConfig:
     lagrange: bool = False
     """Tune the CQL weight alpha' by dual ascent (off, as in the report)."""
     lagrange_threshold: float = 10.0
-    """Target gap tau_gap of the Lagrange variant (d3rlpy, BY571: 10)."""
+    """Target tau_gap of the weighted gap w*gap in the Lagrange variant (BY571: 10; d3rlpy's
+    threshold 10 is on the unweighted gap, i.e. 10 w here; module docstring)."""
     lagrange_lr: float = 1e-4
     """Adam learning rate of log alpha' (d3rlpy 1e-4)."""
     initial_lagrange: float = 1.0
@@ -288,7 +300,10 @@ class CQL:
             log_density = torch.cat(
                 [log_uniform, draws.at_state.log_prob, draws.at_next_state.log_prob], dim=1
             )
-        gap = cql_logsumexp(q_sampled, log_density, cfg.cql_temperature).mean(1) - q_data.mean(1)
+        soft_max = cql_logsumexp(q_sampled, log_density, cfg.cql_temperature)
+        if cfg.importance_sampling:  # the sample mean of the IS estimate: -T log(3N)
+            soft_max = soft_max - cfg.cql_temperature * math.log(q_sampled.shape[-1])
+        gap = soft_max.mean(1) - q_data.mean(1)
         bellman = ((q_data - target) ** 2).mean(1)
         if cfg.lagrange:
             conservative = self.lagrange_multiplier.detach() * (
