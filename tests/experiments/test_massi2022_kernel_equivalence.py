@@ -50,10 +50,10 @@ from neurorl.agents.replay_agents import (
 )
 from neurorl.experiments import massi2022_circular as circular
 from neurorl.experiments import massi2022_common as common
-from neurorl.experiments import massi2022_kernels as kernels
 from neurorl.experiments import massi2022_tmaze as tmaze
 from neurorl.experiments.massi2022_common import AGENTS, AgentParameters, Task, simulate
 from neurorl.replay import StopConfig, Trigger
+from neurorl.rules.scalar import shuffle_in_place
 
 ATOL = 1e-12
 """Tolerance on Q of the model-based agent (summation order of Eq. 4); the MF agents: exact."""
@@ -378,13 +378,26 @@ def test_every_agent_and_preset_is_covered() -> None:
 # --- the pieces the driver relies on ------------------------------------------------------------
 
 
+def _compiled_shuffle() -> Any:
+    """:func:`shuffle_in_place` compiled into a numba function (itself where numba is absent)."""
+    if not common.HAVE_NUMBA:
+        return shuffle_in_place
+    import numba
+
+    @numba.njit
+    def compiled(order: np.ndarray, length: int, rng: np.random.Generator) -> None:
+        shuffle_in_place(order, length, rng)
+
+    return compiled
+
+
 def test_kernel_shuffle_is_the_fisher_yates_of_the_driver() -> None:
     # u = 0.637, 0.270, 0.041, 0.017, 0.813, 0.913, 0.607 (seed 0): j = int(u * (i + 1)) for
     # i = 7..1 swaps 7<->5, 6<->1, 5<->0, 4<->0, 3<->3, 2<->2, 1<->1
     expected = [4, 6, 2, 3, 7, 0, 1, 5]
     driver = KernelDraws(0).permutation(8)
     assert driver.tolist() == expected
-    for shuffle in (kernels._shuffle, kernels._shuffle.py_func):
+    for shuffle in (shuffle_in_place, _compiled_shuffle()):
         order = np.arange(8)
         shuffle(order, 8, np.random.default_rng(0))
         assert order.tolist() == expected

@@ -19,7 +19,6 @@ from neurorl.envs.tmaze import (
     tmaze_rewards,
 )
 from neurorl.experiments import massi2022_common as common
-from neurorl.experiments import massi2022_kernels as kernels
 from neurorl.experiments.massi2022_common import AGENTS, AgentParameters, simulate
 from neurorl.experiments.massi2022_tmaze import (
     REFERENCE,
@@ -27,6 +26,8 @@ from neurorl.experiments.massi2022_tmaze import (
     agent_parameters,
     build_task,
 )
+from neurorl.replay import compiled as kernels
+from neurorl.rules.scalar import softmax_sample
 from neurorl.runner.results import ResultsDir
 from neurorl.runner.run import run_experiment
 
@@ -114,26 +115,47 @@ def test_priority_queue_rules() -> None:
     assert s.tolist() == [6, 4, 1] and n == 3
 
 
+def _params(**overrides: object) -> kernels.KernelParams:
+    """Kernel parameters for the building-block tests (alpha 0.5, gamma 0.9, epsilon 1e-3)."""
+    base = dict(
+        alpha=0.5, gamma=0.9, beta=1.0, epsilon=1e-3, buffer_size=4, mf_stop=0, ps_stop=1,
+        max_repetitions=10, fixed_repetitions=0, shuffle_reference=False,
+        reshuffle_each_pass=False, ps_reinsert=True, rule_above_uniform=False,
+        priority_arrival=False, online_predecessors=False, only_if_changed=True,
+        shuffle_predecessors=False, evict_lowest=False, per_transition=True, model_uniform=False,
+        pretrain_steps=0, pretrain_start=0, max_steps_per_trial=100, unbounded_tail=False,
+    )  # fmt: skip
+    base.update(overrides)
+    return kernels.KernelParams(**base)  # type: ignore[arg-type]
+
+
+def _state_with_buffer(
+    params: kernels.KernelParams, n_states: int, rows: list[tuple[int, int, float, int]]
+) -> kernels.AgentState:
+    """An agent state whose MF buffer holds ``rows`` of ``(s, a, r, s')`` (in replay order)."""
+    st = kernels.new_agent_state.py_func(n_states, 1, params)
+    for k, (s, a, r, s_next) in enumerate(rows):
+        st.buf_s[k], st.buf_a[k], st.buf_r[k], st.buf_n[k] = s, a, r, s_next
+    st.sizes[kernels.BUFFER] = len(rows)
+    return st
+
+
 def test_mf_replay_backward_pass_by_hand() -> None:
     # chain 0 -> 1 -> 2 (reward on the last step), newest first; alpha = 0.5, gamma = 0.9
-    q = np.zeros((3, 1))
-    buf_s, buf_a = np.array([1, 0]), np.array([0, 0])
-    buf_r, buf_n = np.array([1.0, 0.0]), np.array([2, 1])
+    rows = [(1, 0, 1.0, 2), (0, 0, 0.0, 1)]
+    params = _params(fixed_repetitions=1)
+    st = _state_with_buffer(params, 3, rows)
     counts = np.zeros((3, 1), np.int64)
     rng = np.random.default_rng(0)
-    passes = kernels._mf_replay.py_func(
-        q, buf_s, buf_a, buf_r, buf_n, 2, False, False, 0.5, 0.9, 1e-3, 0, 1, 10, counts, True, rng
-    )
+    passes = kernels._mf_replay.py_func(st, params, False, counts, True, rng)
     # one fixed pass: Q(1) = 0.5; then Q(0) = 0.5 * 0.9 * 0.5 = 0.225 (backward propagates at once)
-    assert passes == 1 and q[:, 0].tolist() == [0.225, 0.5, 0.0]
+    assert passes == 1 and st.q[:, 0].tolist() == [0.225, 0.5, 0.0]
     assert counts[:, 0].tolist() == [1, 1, 0]
-    q[:] = 0.0
-    passes = kernels._mf_replay.py_func(
-        q, buf_s, buf_a, buf_r, buf_n, 2, False, False, 0.5, 0.9, 1e-3, 0, 0, 10_000, counts, False,
-        rng,
-    )  # fmt: skip
+    params = _params(max_repetitions=10_000)
+    st = _state_with_buffer(params, 3, rows)
+    passes = kernels._mf_replay.py_func(st, params, False, counts, False, rng)
     # to convergence: Q(1) -> 1, Q(0) -> 0.9; the last pass changed Q by less than epsilon
-    assert q[1, 0] == pytest.approx(1.0, abs=1e-3) and q[0, 0] == pytest.approx(0.9, abs=2e-3)
+    assert st.q[1, 0] == pytest.approx(1.0, abs=1e-3) and st.q[0, 0] == pytest.approx(0.9, abs=2e-3)
     assert passes > 5
 
 
@@ -141,45 +163,41 @@ def test_stop_rules_on_cancelling_changes() -> None:
     # the same pair replayed with rewards 1 then 0 (alpha 0.5): each pass moves Q up by about
     # 1/3 and back down; Q converges to 1/3 with net change 0.25 ** k in pass k, while the sum
     # of |dQ| over a pass stays near 2/3 for ever
-    buf_s, buf_a = np.array([0, 0]), np.array([0, 0])
-    buf_r, buf_n = np.array([1.0, 0.0]), np.array([1, 1])
+    rows = [(0, 0, 1.0, 1), (0, 0, 0.0, 1)]
     rng = np.random.default_rng(0)
     counts = np.zeros((2, 1), np.int64)
     passes = {}
     for name, rule in common.MF_STOP.items():
-        q = np.zeros((2, 1))
-        passes[name] = kernels._mf_replay.py_func(
-            q, buf_s, buf_a, buf_r, buf_n, 2, False, False, 0.5, 0.9, 1e-3, rule, 0, 50, counts,
-            False, rng,
-        )  # fmt: skip
+        params = _params(mf_stop=rule, max_repetitions=50)
+        st = _state_with_buffer(params, 2, rows)
+        passes[name] = kernels._mf_replay.py_func(st, params, False, counts, False, rng)
     # 0.25 ** k <= 0.001 first at k = 5 (0.25 ** 5 = 0.00098)
     assert passes == {"l1_table": 5, "signed_sum": 5, "abs_sum": -1}
 
 
 def test_mb_backup_and_predecessors_by_hand() -> None:
     n_states, n_actions = 3, 2
-    model = np.zeros((n_states, n_actions, n_states))
-    model[0, 0, 1] = 0.75
-    model[0, 0, 2] = 0.25
-    model[1, 1, 2] = 1.0
-    counts = (model > 0).astype(float)
-    reward_sas = np.zeros_like(model)
-    reward_sas[0, 0, 2] = 1.0
-    q = np.array([[0.0, 0.0], [0.2, 0.4], [0.0, 0.0]])
-    backup = kernels._mb_backup.py_func
+    params = _params(per_transition=True)
+    st = kernels.new_agent_state.py_func(n_states, n_actions, params)
+    st.model[0, 0, 1] = 0.75
+    st.model[0, 0, 2] = 0.25
+    st.model[1, 1, 2] = 1.0
+    st.model_counts[:] = st.model > 0
+    st.reward_sas[0, 0, 2] = 1.0
+    st.q[:] = [[0.0, 0.0], [0.2, 0.4], [0.0, 0.0]]
     # Eq. 4, per-transition reward: 0.75 * (0 + 0.9 * 0.4) + 0.25 * (1 + 0.9 * 0)
-    assert backup(q, model, reward_sas, np.zeros((3, 2)), True, 0.9, 0, 0) == pytest.approx(0.52)
-    pq = _queue(4)
-    size = kernels._queue_predecessors.py_func(
-        2, 1.0, q, model, counts, reward_sas, np.zeros((3, 2)), *pq, 0, 0.9, 1e-3, False, False,
-        True, False, False, np.random.default_rng(0),
-    )  # fmt: skip
+    assert kernels._mb_backup.py_func(st, params, 0, 0) == pytest.approx(0.52)
+    # a wrong power of gamma (gamma ** 2 on the successor value) would give 0.25 + 0.243
+    assert kernels._mb_backup.py_func(st, params, 0, 0) != pytest.approx(0.25 + 0.75 * 0.81 * 0.4)
+    kernels._queue_predecessors.py_func(st, params, 2, 1.0, np.random.default_rng(0))
     # predecessors of state 2: (0, 0) with error |0.52 - 0| and (1, 1) with |0 - 0.4|
-    assert size == 2 and pq[0].tolist()[:2] == [1, 0] and pq[2][:2] == pytest.approx([0.4, 0.52])
+    size = st.sizes[kernels.QUEUE]
+    assert size == 2 and st.pq_s.tolist()[:2] == [1, 0]
+    assert st.pq_p[:2] == pytest.approx([0.4, 0.52])
 
 
 def test_softmax_sample_inverse_cdf() -> None:
-    sample = kernels._softmax_sample.py_func
+    sample = softmax_sample
     q = np.array([0.0, np.log(3.0), 5.0])
     allowed = np.array([True, True, False])
     # beta = 1: P = (1/4, 3/4, 0); u below 0.25 -> action 0, above -> action 1, never 2

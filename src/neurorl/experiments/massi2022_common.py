@@ -18,7 +18,7 @@ in Neurobotics", *Front. Neurorobot.* 16:864380, sections 2 and 3 (Tables 1 and 
   1993) whose priority is the absolute change a backup would make.
 
 The whole life of one simulated individual runs in one compiled function, :func:`simulate`
-(numba, ``cache=True``; the kernel is in :mod:`neurorl.experiments.massi2022_kernels`): the
+(numba, ``cache=True``; the kernel is in :mod:`neurorl.replay.compiled`): the
 paper's 80,000 agent-trials of experiment 2 take seconds instead of the reference code's minutes. Without numba the same code runs as plain Python (slow but
 identical, which a test checks). All draws use ``rng.random()`` of an explicit
 ``numpy.random.Generator``: one per decision (inverse CDF of the softmax), one per environment
@@ -38,7 +38,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from neurorl.experiments.massi2022_kernels import (
+from neurorl.replay.compiled import (
     ERROR_REPLAY_CAP,
     ERROR_TRIAL_TOO_LONG,
     BoolArray,
@@ -46,7 +46,7 @@ from neurorl.experiments.massi2022_kernels import (
     IntArray,
     _simulate_kernel,
 )
-from neurorl.experiments.massi2022_kernels import (
+from neurorl.replay.compiled import (
     HAVE_NUMBA as HAVE_NUMBA,  # re-exported: whether the kernel is compiled
 )
 

@@ -1,21 +1,37 @@
-r"""The compiled trial loop of :mod:`neurorl.experiments.massi2022_common` (Massi et al. 2022, E1-E2).
+r"""The compiled trial loop of experiments 1 and 2 of Massi et al. (2022): the four agents in numba.
 
-One simulated individual's whole life runs in :func:`_simulate_kernel` (numba, ``cache=True``):
-the softmax decision (Eq. 2), the environment step, the Q-learning update (Eq. 1), the MF replay
-passes (:func:`_mf_replay`), the learned model (Eq. 3) and prioritized sweeping with the Eq. 4
-backup (:func:`_ps_replay`). Without numba the same functions run as plain Python (``py_func``),
-which the tests compare with the compiled kernel. Call it through
-:func:`neurorl.experiments.massi2022_common.simulate`, which checks the inputs and decodes the
-outputs.
+:func:`_simulate_kernel` (numba, ``cache=True``) runs one simulated individual's whole life: the
+softmax decision (Eq. 2), the environment step, the Q-learning update (Eq. 1), the model-free
+replay passes (:func:`_mf_replay`), the learned model (Eq. 3) and prioritized sweeping with the
+Eq. 4 backup (:func:`_ps_replay`). It is the fast twin of the readable replay layer
+(:mod:`neurorl.replay.model_free`, :mod:`neurorl.replay.model_based`) and of the generic agents
+of :mod:`neurorl.agents`; ``tests/experiments/test_massi2022_kernel_equivalence.py`` runs both on
+the same seeds, trial by trial. The rules themselves are not written here: the Q update, the
+Eq. 4 term, the softmax draw, the inverse-CDF draw and the shuffle are the functions of
+:mod:`neurorl.rules.scalar`, compiled into this kernel.
+
+The agent's whole state lives in one :class:`AgentState` (the Q table, the model, the priority
+queue, the replay buffer) and its parameters in one :class:`KernelParams`; each step of the
+loop is a function of a few lines over them. Without numba the same functions run as plain
+Python (``py_func``). Call the kernel through :func:`neurorl.experiments.massi2022_common.simulate`,
+which checks the inputs and decodes the outputs.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, TypeVar, cast
+from typing import Any, NamedTuple, TypeVar, cast
 
 import numpy as np
 from numpy.typing import NDArray
+
+from neurorl.rules.scalar import (
+    backup_term,
+    inverse_cdf_index,
+    q_learning_increment,
+    shuffle_in_place,
+    softmax_sample,
+)
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -45,41 +61,149 @@ ERROR_TRIAL_TOO_LONG = 1
 ERROR_REPLAY_CAP = 2
 """Kernel error code: a replay phase exceeded ``max_repetitions`` passes or cycles."""
 
+MF_NO_REPLAY, MF_BACKWARD, MF_SHUFFLED, MB_PRIORITIZED_SWEEPING = 0, 1, 2, 3
+"""Agent kinds, in the order of :data:`neurorl.experiments.massi2022_common.AGENTS`."""
+
+QUEUE, BUFFER = 0, 1
+"""Indices into :attr:`AgentState.sizes`: the priority queue's length, the MF buffer's length."""
+
+
+class KernelParams(NamedTuple):
+    """The agent's parameters (Tables 1-2) and the switches of the reference presets."""
+
+    alpha: float
+    """Learning rate of Eq. 1."""
+    gamma: float
+    """Discount."""
+    beta: float
+    """Softmax inverse temperature of Eq. 2."""
+    epsilon: float
+    """Replay stop threshold; prioritized-sweeping insertion threshold."""
+    buffer_size: int
+    """MF buffer size N; PS queue capacity (and cycle length)."""
+    mf_stop: int
+    """MF stop rule: 0 L1 change of Q over a pass, 1 sum of |dQ|, 2 signed sum of dQ."""
+    ps_stop: int
+    """PS stop rule: 0 L1 change over a cycle, 1 empty queue, 2 signed block sum or empty."""
+    max_repetitions: int
+    """Safety cap on passes / cycles of one phase."""
+    fixed_repetitions: int
+    """MF: exactly this many passes (0: until the stop rule)."""
+    shuffle_reference: bool
+    """MF shuffled: the E2 reference buffer (X14)."""
+    reshuffle_each_pass: bool
+    """MF shuffled: a new permutation every pass (X15)."""
+    ps_reinsert: bool
+    """Re-insert the popped pair with its new |Delta| (X5)."""
+    rule_above_uniform: bool
+    """Predecessors: T > 1/|S| (references, X6) instead of N >= 1 (paper)."""
+    priority_arrival: bool
+    """Predecessor priority p_popped * T (X19) instead of |Eq. 4 - Q|."""
+    online_predecessors: bool
+    """Queue predecessors after real steps too (E1)."""
+    only_if_changed: bool
+    """Search predecessors only when |Delta| > epsilon."""
+    shuffle_predecessors: bool
+    """Queue predecessors in random order (E2 reference)."""
+    evict_lowest: bool
+    """A full queue evicts its lowest entry for a higher one (X17)."""
+    per_transition: bool
+    """Reward model per (s, a, s') instead of per (s, a) (X16)."""
+    model_uniform: bool
+    """Unvisited model rows start uniform (E1 reference, X37)."""
+    pretrain_steps: int
+    """Random-walk steps that train only the model (E1 reference, X3)."""
+    pretrain_start: int
+    """Start state of the pre-training walk."""
+    max_steps_per_trial: int
+    """Safety cap on one trial."""
+    unbounded_tail: bool
+    """Unbounded queue of which each phase keeps the N lowest entries (E1 reference, X4)."""
+
 
 @_jit
-def _softmax_sample(q_row: FloatArray, allowed_row: BoolArray, beta: float, u: float) -> int:
-    """Eq. 2 over the allowed actions, sampled by inverse CDF with one uniform draw ``u``."""
-    n_actions = q_row.shape[0]
-    top = -np.inf
-    for a in range(n_actions):
-        if allowed_row[a] and beta * q_row[a] > top:
-            top = beta * q_row[a]
-    weights = np.zeros(n_actions)
-    total = 0.0
-    for a in range(n_actions):
-        if allowed_row[a]:
-            weights[a] = np.exp(beta * q_row[a] - top)
-            total += weights[a]
-    threshold = u * total
-    cumulative = 0.0
-    last = 0
-    for a in range(n_actions):
-        if allowed_row[a]:
-            cumulative += weights[a]
-            last = a
-            if threshold < cumulative:
-                return a
-    return last
+def _unpack_params(real_params: FloatArray, int_params: IntArray) -> KernelParams:
+    """The :class:`KernelParams` from the two flat arrays that ``simulate`` passes in."""
+    return KernelParams(
+        real_params[0], real_params[1], real_params[2], real_params[3],
+        int_params[0], int_params[1], int_params[2], int_params[3], int_params[4],
+        int_params[5] != 0, int_params[6] != 0, int_params[7] != 0, int_params[8] != 0,
+        int_params[9] != 0, int_params[10] != 0, int_params[11] != 0, int_params[12] != 0,
+        int_params[13] != 0, int_params[14] != 0, int_params[15] != 0,
+        int_params[16], int_params[17], int_params[18], int_params[19] != 0,
+    )  # fmt: skip
+
+
+class AgentState(NamedTuple):
+    """Everything an agent learns and keeps, in one structure (arrays are updated in place)."""
+
+    q: FloatArray
+    """Q table ``(S, A)``."""
+    model: FloatArray
+    r"""MB transition model :math:`\hat T` ``(S, A, S)`` (Eq. 3, running form)."""
+    model_counts: FloatArray
+    """Observed counts ``N(s, a, s')`` (the paper's predecessor rule)."""
+    visits: FloatArray
+    """Visits of each pair ``(S, A)``."""
+    reward_sas: FloatArray
+    """Last reward per transition ``(S, A, S)``."""
+    reward_sa: FloatArray
+    """Last reward per pair ``(S, A)``."""
+    pq_s: IntArray
+    """Priority queue, ascending priority (the top is the last entry): states."""
+    pq_a: IntArray
+    """Priority queue: actions."""
+    pq_p: FloatArray
+    """Priority queue: priorities."""
+    buf_s: IntArray
+    """MF replay buffer, newest first (or the persisting shuffled order of X14): states."""
+    buf_a: IntArray
+    """MF buffer: actions."""
+    buf_n: IntArray
+    """MF buffer: next states."""
+    buf_r: FloatArray
+    """MF buffer: rewards."""
+    tmp_s: IntArray
+    """Scratch copy of the buffer while it is refilled: states."""
+    tmp_a: IntArray
+    """Scratch: actions."""
+    tmp_n: IntArray
+    """Scratch: next states."""
+    tmp_r: FloatArray
+    """Scratch: rewards."""
+    sizes: IntArray
+    """``sizes[QUEUE]``: entries in the queue; ``sizes[BUFFER]``: transitions in the buffer."""
 
 
 @_jit
-def _sample_index(cdf_row: FloatArray, u: float) -> int:
-    """Inverse CDF: the first index whose cumulative probability exceeds ``u * total``."""
-    threshold = u * cdf_row[-1]
-    for k in range(cdf_row.shape[0]):
-        if threshold < cdf_row[k]:
-            return k
-    return int(cdf_row.shape[0] - 1)
+def new_agent_state(n_states: int, n_actions: int, params: KernelParams) -> AgentState:
+    """A fresh agent: Q = 0, an empty (or uniform, X37) model, an empty queue and buffer."""
+    n = params.buffer_size
+    # One entry per pair at most: an "unbounded" queue (X4) never holds more than S * A.
+    capacity = n_states * n_actions if params.unbounded_tail else n
+    return AgentState(
+        np.zeros((n_states, n_actions)),
+        np.full((n_states, n_actions, n_states), 1.0 / n_states if params.model_uniform else 0.0),
+        np.zeros((n_states, n_actions, n_states)),
+        np.zeros((n_states, n_actions)),
+        np.zeros((n_states, n_actions, n_states)),
+        np.zeros((n_states, n_actions)),
+        np.zeros(capacity, dtype=np.int64),
+        np.zeros(capacity, dtype=np.int64),
+        np.zeros(capacity),
+        np.zeros(n, dtype=np.int64),
+        np.zeros(n, dtype=np.int64),
+        np.zeros(n, dtype=np.int64),
+        np.zeros(n),
+        np.zeros(n, dtype=np.int64),
+        np.zeros(n, dtype=np.int64),
+        np.zeros(n, dtype=np.int64),
+        np.zeros(n),
+        np.zeros(2, dtype=np.int64),
+    )
+
+
+# --- rules on the agent's state -----------------------------------------------------------------
 
 
 @_jit
@@ -92,24 +216,28 @@ def _state_value(q: FloatArray, s: int) -> float:
 
 
 @_jit
-def _mb_backup(
-    q: FloatArray,
-    model: FloatArray,
-    reward_sas: FloatArray,
-    reward_sa: FloatArray,
-    per_transition: bool,
-    gamma: float,
-    s: int,
-    a: int,
-) -> float:
+def _mb_backup(st: AgentState, params: KernelParams, s: int, a: int) -> float:
     r"""Eq. 4: :math:`\sum_{s'} \hat T(s,a,s') [\hat R + \gamma \max_k Q(s',k)]`."""
     value = 0.0
-    for s_next in range(model.shape[2]):
-        p = model[s, a, s_next]
+    for s_next in range(st.model.shape[2]):
+        p = st.model[s, a, s_next]
         if p > 0.0:
-            r = reward_sas[s, a, s_next] if per_transition else reward_sa[s, a]
-            value += p * (r + gamma * _state_value(q, s_next))
+            r = st.reward_sas[s, a, s_next] if params.per_transition else st.reward_sa[s, a]
+            value += backup_term(p, r, params.gamma, _state_value(st.q, s_next))
     return value
+
+
+@_jit
+def _learn_transition(st: AgentState, s: int, a: int, s_next: int) -> None:
+    r"""Eq. 3 in running form: :math:`\hat T(s,a,\cdot) \leftarrow (1 - 1/n)\hat T + 1/n\,[s']`."""
+    st.visits[s, a] += 1.0
+    st.model_counts[s, a, s_next] += 1.0
+    for k in range(st.model.shape[2]):
+        st.model[s, a, k] *= 1.0 - 1.0 / st.visits[s, a]
+    st.model[s, a, s_next] += 1.0 / st.visits[s, a]
+
+
+# --- the priority queue (one entry per pair, ascending, the top last) ---------------------------
 
 
 @_jit
@@ -169,191 +297,295 @@ def _pq_insert(
 
 
 @_jit
-def _shuffle(order: IntArray, length: int, rng: np.random.Generator) -> None:
-    """Fisher-Yates on ``order[:length]`` with one ``rng.random()`` per position."""
-    for i in range(length - 1, 0, -1):
-        j = int(rng.random() * (i + 1))
-        order[i], order[j] = order[j], order[i]
+def _enqueue(st: AgentState, params: KernelParams, s: int, a: int, priority: float) -> None:
+    """:func:`_pq_insert` into the agent's queue with its threshold and full-queue policy."""
+    st.sizes[QUEUE] = _pq_insert(
+        st.pq_s, st.pq_a, st.pq_p, st.sizes[QUEUE], s, a, priority, params.epsilon,
+        params.evict_lowest,
+    )  # fmt: skip
+
+
+@_jit
+def _pop(st: AgentState) -> tuple[int, int, float]:
+    """Remove and return the top entry ``(s, a, priority)`` of a non-empty queue."""
+    top = st.sizes[QUEUE] - 1
+    st.sizes[QUEUE] = top
+    return st.pq_s[top], st.pq_a[top], st.pq_p[top]
+
+
+# --- prioritized sweeping -------------------------------------------------------------------------
 
 
 @_jit
 def _queue_predecessors(
-    x: int,
-    popped_priority: float,
-    q: FloatArray,
-    model: FloatArray,
-    model_counts: FloatArray,
-    reward_sas: FloatArray,
-    reward_sa: FloatArray,
-    pq_s: IntArray,
-    pq_a: IntArray,
-    pq_p: FloatArray,
-    size: int,
-    gamma: float,
-    epsilon: float,
-    rule_above_uniform: bool,
-    priority_arrival: bool,
-    per_transition: bool,
-    shuffle: bool,
-    evict_lowest: bool,
-    rng: np.random.Generator,
-) -> int:
-    """Queue every (s'', a'') that leads to x, with the priority of the chosen rule."""
-    n_states, n_actions, _ = model.shape
+    st: AgentState, params: KernelParams, x: int, popped_priority: float, rng: np.random.Generator
+) -> None:
+    """Queue every (s'', a'') that leads to x, with the priority of the chosen rule.
+
+    Candidates are scanned action-major (``for a: for s:``), as both reference codes do; the
+    order decides ties in the queue and, with shuffled predecessors, what the shuffle permutes.
+    """
+    n_states, n_actions, _ = st.model.shape
     threshold = 1.0 / n_states
     cand_s = np.empty(n_states * n_actions, dtype=np.int64)
     cand_a = np.empty(n_states * n_actions, dtype=np.int64)
     n_cand = 0
     for a in range(n_actions):
         for s in range(n_states):
-            leads = model[s, a, x] > threshold if rule_above_uniform else model_counts[s, a, x] >= 1
+            if params.rule_above_uniform:
+                leads = st.model[s, a, x] > threshold
+            else:
+                leads = st.model_counts[s, a, x] >= 1
             if leads:
                 cand_s[n_cand] = s
                 cand_a[n_cand] = a
                 n_cand += 1
     order = np.arange(n_cand)
-    if shuffle:
-        _shuffle(order, n_cand, rng)
+    if params.shuffle_predecessors:
+        shuffle_in_place(order, n_cand, rng)
     for k in range(n_cand):
         s, a = cand_s[order[k]], cand_a[order[k]]
-        error = abs(
-            _mb_backup(q, model, reward_sas, reward_sa, per_transition, gamma, s, a) - q[s, a]
-        )
+        error = abs(_mb_backup(st, params, s, a) - st.q[s, a])
         if error > 0.0:
-            priority = popped_priority * model[s, a, x] if priority_arrival else error
-            size = _pq_insert(pq_s, pq_a, pq_p, size, s, a, priority, epsilon, evict_lowest)
-    return size
+            priority = popped_priority * st.model[s, a, x] if params.priority_arrival else error
+            _enqueue(st, params, s, a, priority)
+
+
+@_jit
+def _ps_stops(params: KernelParams, st: AgentState, before: FloatArray, signed_sum: float) -> bool:
+    """The PS stop rule at the end of a cycle (see :attr:`KernelParams.ps_stop`)."""
+    if params.ps_stop == 0:
+        return bool(np.sum(np.abs(st.q - before)) < params.epsilon)
+    if params.ps_stop == 1:
+        return bool(st.sizes[QUEUE] == 0)
+    return bool(signed_sum <= params.epsilon or st.sizes[QUEUE] == 0)
+
+
+@_jit
+def _ps_replay(
+    st: AgentState,
+    params: KernelParams,
+    counts: IntArray,
+    record: bool,
+    rng: np.random.Generator,
+) -> tuple[int, int]:
+    """Cycles of up to N prioritized Eq. 4 backups; returns ``(backups, cycles)``.
+
+    ``cycles`` is -1 when ``max_repetitions`` cycles did not meet the stop rule.
+    """
+    backups = 0
+    cycles = 0
+    while True:
+        if cycles >= params.max_repetitions:
+            return backups, -1
+        before = st.q.copy() if params.ps_stop == 0 else st.q[:1]
+        signed_sum = 0.0
+        for _ in range(params.buffer_size):
+            if st.sizes[QUEUE] == 0:
+                break
+            s, a, popped = _pop(st)
+            new_value = _mb_backup(st, params, s, a)
+            delta = new_value - st.q[s, a]
+            st.q[s, a] = new_value
+            backups += 1
+            signed_sum += delta
+            if record:
+                counts[s, a] += 1
+            if params.ps_reinsert:
+                _enqueue(st, params, s, a, abs(delta))
+            if abs(delta) > params.epsilon or not params.only_if_changed:
+                _queue_predecessors(st, params, s, popped, rng)
+        cycles += 1
+        if _ps_stops(params, st, before, signed_sum):
+            return backups, cycles
+
+
+# --- model-free replay ----------------------------------------------------------------------------
+
+
+@_jit
+def _mf_stops(params: KernelParams, change: float, abs_sum: float, signed_sum: float) -> bool:
+    """The MF stop rule at the end of a pass (see :attr:`KernelParams.mf_stop`)."""
+    if params.mf_stop == 0:
+        return change < params.epsilon
+    if params.mf_stop == 1:
+        return abs_sum < params.epsilon
+    return signed_sum <= params.epsilon
 
 
 @_jit
 def _mf_replay(
-    q: FloatArray,
-    buf_s: IntArray,
-    buf_a: IntArray,
-    buf_r: FloatArray,
-    buf_n: IntArray,
-    length: int,
+    st: AgentState,
+    params: KernelParams,
     shuffled: bool,
-    reshuffle_each_pass: bool,
-    alpha: float,
-    gamma: float,
-    epsilon: float,
-    stop_rule: int,
-    fixed_repetitions: int,
-    max_repetitions: int,
     counts: IntArray,
     record: bool,
     rng: np.random.Generator,
 ) -> int:
-    """Passes of Eq. 1 over the buffer until a pass changes Q by less than epsilon.
+    """Passes of Eq. 1 over the buffer until a pass meets the stop rule.
 
     Returns the number of passes, or -1 if ``max_repetitions`` passes did not converge.
     """
+    length = st.sizes[BUFFER]
+    q = st.q
     order = np.arange(length)
     if shuffled:
-        _shuffle(order, length, rng)
+        shuffle_in_place(order, length, rng)
     passes = 0
     while True:
-        if fixed_repetitions == 0 and passes >= max_repetitions:
+        if params.fixed_repetitions == 0 and passes >= params.max_repetitions:
             return -1
-        if shuffled and reshuffle_each_pass and passes > 0:
-            _shuffle(order, length, rng)
-        before = q.copy() if stop_rule == 0 else q[:1]
+        if shuffled and params.reshuffle_each_pass and passes > 0:
+            shuffle_in_place(order, length, rng)
+        before = q.copy() if params.mf_stop == 0 else q[:1]
         abs_sum = 0.0
         signed_sum = 0.0
         for k in range(length):
             i = order[k]
-            s, a = buf_s[i], buf_a[i]
-            delta = alpha * (buf_r[i] + gamma * _state_value(q, buf_n[i]) - q[s, a])
+            s, a = st.buf_s[i], st.buf_a[i]
+            v_next = _state_value(q, st.buf_n[i])
+            delta = q_learning_increment(
+                q[s, a], st.buf_r[i], params.gamma, v_next, False, params.alpha
+            )
             q[s, a] += delta
             abs_sum += abs(delta)
             signed_sum += delta
             if record:
                 counts[s, a] += 1
         passes += 1
-        if fixed_repetitions > 0:
-            if passes >= fixed_repetitions:
+        if params.fixed_repetitions > 0:
+            if passes >= params.fixed_repetitions:
                 return passes
             continue
-        if stop_rule == 0:
-            change = np.sum(np.abs(q - before))
-            if change < epsilon:
-                return passes
-        elif stop_rule == 1:
-            if abs_sum < epsilon:
-                return passes
-        elif signed_sum <= epsilon:
+        change = np.sum(np.abs(q - before)) if params.mf_stop == 0 else 0.0
+        if _mf_stops(params, change, abs_sum, signed_sum):
             return passes
 
 
 @_jit
-def _ps_replay(
-    q: FloatArray,
-    model: FloatArray,
-    model_counts: FloatArray,
-    reward_sas: FloatArray,
-    reward_sa: FloatArray,
-    pq_s: IntArray,
-    pq_a: IntArray,
-    pq_p: FloatArray,
-    size_in: int,
-    cycle_length: int,
-    gamma: float,
-    epsilon: float,
-    stop_rule: int,
-    max_repetitions: int,
-    reinsert: bool,
-    only_if_changed: bool,
-    rule_above_uniform: bool,
-    priority_arrival: bool,
-    per_transition: bool,
-    shuffle: bool,
-    evict_lowest: bool,
+def _refill_buffer(
+    st: AgentState,
+    params: KernelParams,
+    log_s: IntArray,
+    log_a: IntArray,
+    log_n: IntArray,
+    log_r: FloatArray,
+    step: int,
+    last_replay_step: int,
+) -> None:
+    """Put the transitions since the last replay, newest first, before the kept old ones (max N)."""
+    n = params.buffer_size
+    n_new = min(step - last_replay_step, n)
+    keep = min(st.sizes[BUFFER], n - n_new)
+    for k in range(n_new):
+        i = step - 1 - k
+        st.tmp_s[k], st.tmp_a[k], st.tmp_n[k], st.tmp_r[k] = log_s[i], log_a[i], log_n[i], log_r[i]
+    for k in range(keep):
+        st.tmp_s[n_new + k], st.tmp_a[n_new + k] = st.buf_s[k], st.buf_a[k]
+        st.tmp_n[n_new + k], st.tmp_r[n_new + k] = st.buf_n[k], st.buf_r[k]
+    length = n_new + keep
+    st.sizes[BUFFER] = length
+    for k in range(length):
+        st.buf_s[k], st.buf_a[k], st.buf_n[k], st.buf_r[k] = (
+            st.tmp_s[k], st.tmp_a[k], st.tmp_n[k], st.tmp_r[k]
+        )  # fmt: skip
+
+
+@_jit
+def _shuffle_reference_buffer(st: AgentState, rng: np.random.Generator) -> None:
+    """X14: the buffer itself is stored in its shuffled replay order (which persists)."""
+    length = st.sizes[BUFFER]
+    order = np.arange(length)
+    shuffle_in_place(order, length, rng)
+    for k in range(length):
+        j = order[k]
+        st.buf_s[k], st.buf_a[k], st.buf_n[k], st.buf_r[k] = (
+            st.tmp_s[j], st.tmp_a[j], st.tmp_n[j], st.tmp_r[j]
+        )  # fmt: skip
+
+
+# --- one individual's life --------------------------------------------------------------------
+
+
+@_jit
+def _pretrain(
+    st: AgentState,
+    params: KernelParams,
+    transition_cdf: FloatArray,
+    pretrain_actions: BoolArray,
+    rng: np.random.Generator,
+) -> None:
+    """E1 reference (X3): a uniform random walk over ``pretrain_actions`` that trains the model."""
+    n_actions = pretrain_actions.shape[1]
+    s = params.pretrain_start
+    for _ in range(params.pretrain_steps):
+        n_moves = 0
+        for a in range(n_actions):
+            if pretrain_actions[s, a]:
+                n_moves += 1
+        pick = int(rng.random() * n_moves)
+        a = 0
+        for b in range(n_actions):
+            if pretrain_actions[s, b]:
+                if pick == 0:
+                    a = b
+                    break
+                pick -= 1
+        s_next = inverse_cdf_index(transition_cdf[s, a], rng.random())
+        _learn_transition(st, s, a, s_next)
+        s = s_next
+
+
+@_jit
+def _mb_real_step(
+    st: AgentState,
+    params: KernelParams,
+    s: int,
+    a: int,
+    r: float,
+    s_next: int,
+    rng: np.random.Generator,
+) -> None:
+    """The MB agent's real step: model (Eq. 3), one online Eq. 4 backup, queue |Delta Q|."""
+    _learn_transition(st, s, a, s_next)
+    st.reward_sas[s, a, s_next] = r
+    st.reward_sa[s, a] = r
+    new_value = _mb_backup(st, params, s, a)
+    change = abs(new_value - st.q[s, a])
+    st.q[s, a] = new_value
+    _enqueue(st, params, s, a, change)
+    if params.online_predecessors and change > params.epsilon:
+        _queue_predecessors(st, params, s, change, rng)
+
+
+@_jit
+def _replay_phase(
+    st: AgentState,
+    params: KernelParams,
+    agent_kind: int,
+    log_s: IntArray,
+    log_a: IntArray,
+    log_n: IntArray,
+    log_r: FloatArray,
+    step: int,
+    last_replay_step: int,
     counts: IntArray,
     record: bool,
     rng: np.random.Generator,
-) -> tuple[int, int, int]:
-    """Cycles of up to ``cycle_length`` prioritized backups; returns (backups, cycles, size).
-
-    ``cycles`` is -1 when ``max_repetitions`` cycles did not meet the stop rule.
-    """
-    size = size_in
-    backups = 0
-    cycles = 0
-    while True:
-        if cycles >= max_repetitions:
-            return backups, -1, size
-        before = q.copy() if stop_rule == 0 else q[:1]
-        signed_sum = 0.0
-        for _ in range(cycle_length):
-            if size == 0:
-                break
-            size -= 1
-            s, a, popped = pq_s[size], pq_a[size], pq_p[size]
-            new_value = _mb_backup(q, model, reward_sas, reward_sa, per_transition, gamma, s, a)
-            delta = new_value - q[s, a]
-            q[s, a] = new_value
-            backups += 1
-            signed_sum += delta
-            if record:
-                counts[s, a] += 1
-            if reinsert:
-                size = _pq_insert(pq_s, pq_a, pq_p, size, s, a, abs(delta), epsilon, evict_lowest)
-            if abs(delta) > epsilon or not only_if_changed:
-                size = _queue_predecessors(
-                    s, popped, q, model, model_counts, reward_sas, reward_sa, pq_s, pq_a,
-                    pq_p, size, gamma, epsilon, rule_above_uniform, priority_arrival,
-                    per_transition, shuffle, evict_lowest, rng,
-                )  # fmt: skip
-        cycles += 1
-        if stop_rule == 0:
-            if np.sum(np.abs(q - before)) < epsilon:
-                return backups, cycles, size
-        elif stop_rule == 1:
-            if size == 0:
-                return backups, cycles, size
-        elif signed_sum <= epsilon or size == 0:
-            return backups, cycles, size
+) -> tuple[int, int]:
+    """One replay phase; returns ``(backups, passes)``, passes -1 when the cap was hit."""
+    if agent_kind == MB_PRIORITIZED_SWEEPING:
+        if params.unbounded_tail:  # X4: the phase keeps only the N lowest entries
+            st.sizes[QUEUE] = min(st.sizes[QUEUE], params.buffer_size)
+        return _ps_replay(st, params, counts, record, rng)
+    # The MF buffers take the transitions since the last replay.
+    _refill_buffer(st, params, log_s, log_a, log_n, log_r, step, last_replay_step)
+    shuffled = agent_kind == MF_SHUFFLED
+    if shuffled and params.shuffle_reference:
+        _shuffle_reference_buffer(st, rng)
+        shuffled = False  # the buffer itself is now in its replay order
+    passes = _mf_replay(st, params, shuffled, counts, record, rng)
+    return passes * st.sizes[BUFFER], passes
 
 
 @_jit
@@ -361,6 +593,15 @@ def _grow(array: IntArray, needed: int) -> IntArray:
     if needed <= array.shape[0]:
         return array
     bigger = np.empty(max(needed, 2 * array.shape[0]), dtype=np.int64)
+    bigger[: array.shape[0]] = array
+    return bigger
+
+
+@_jit
+def _grow_float(array: FloatArray, needed: int) -> FloatArray:
+    if needed <= array.shape[0]:
+        return array
+    bigger = np.zeros(2 * array.shape[0])
     bigger[: array.shape[0]] = array
     return bigger
 
@@ -375,7 +616,17 @@ def _phase_at(phase_starts: IntArray, count: int) -> int:
 
 
 @_jit
-def _simulate_kernel(  # noqa: C901 - one individual's whole life, kept in one compiled loop
+def _snapshot_index(snapshot_trials: IntArray, trial: int) -> int:
+    """Index of ``trial`` in ``snapshot_trials`` (the last one if repeated), -1 if absent."""
+    snap = -1
+    for k in range(snapshot_trials.shape[0]):
+        if snapshot_trials[k] == trial:
+            snap = k
+    return snap
+
+
+@_jit
+def _simulate_kernel(
     agent_kind: int,
     transition_cdf: FloatArray,
     allowed: BoolArray,
@@ -397,42 +648,10 @@ def _simulate_kernel(  # noqa: C901 - one individual's whole life, kept in one c
     FloatArray, IntArray, IntArray, IntArray, IntArray, IntArray, IntArray, IntArray,
     FloatArray, IntArray, FloatArray, int, int, int,
 ]:  # fmt: skip
-    alpha, gamma, beta, epsilon = real_params[0], real_params[1], real_params[2], real_params[3]
-    buffer_size, mf_stop, ps_stop = int_params[0], int_params[1], int_params[2]
-    max_repetitions, fixed_repetitions = int_params[3], int_params[4]
-    shuffle_reference, reshuffle_each_pass = int_params[5] != 0, int_params[6] != 0
-    ps_reinsert, rule_above_uniform = int_params[7] != 0, int_params[8] != 0
-    priority_arrival, online_predecessors = int_params[9] != 0, int_params[10] != 0
-    only_if_changed, shuffle_predecessors = int_params[11] != 0, int_params[12] != 0
-    evict_lowest, per_transition = int_params[13] != 0, int_params[14] != 0
-    model_uniform, pretrain_steps = int_params[15] != 0, int_params[16]
-    pretrain_start, max_steps_per_trial = int_params[17], int_params[18]
-    unbounded_tail = int_params[19] != 0
-
+    """One individual's trials: decide (Eq. 2), step, learn (Eq. 1 or Eqs. 3-4), maybe replay."""
+    params = _unpack_params(real_params, int_params)
     n_states, n_actions, _ = transition_cdf.shape
-    q = np.zeros((n_states, n_actions))
-    # Model of the MB agent (Eq. 3, running form) and its reward model.
-    model = np.full((n_states, n_actions, n_states), 1.0 / n_states if model_uniform else 0.0)
-    model_counts = np.zeros((n_states, n_actions, n_states))
-    visits = np.zeros((n_states, n_actions))
-    reward_sas = np.zeros((n_states, n_actions, n_states))
-    reward_sa = np.zeros((n_states, n_actions))
-    # One entry per pair at most: an "unbounded" queue (X4) never holds more than S * A.
-    pq_capacity = n_states * n_actions if unbounded_tail else buffer_size
-    pq_s = np.zeros(pq_capacity, dtype=np.int64)
-    pq_a = np.zeros(pq_capacity, dtype=np.int64)
-    pq_p = np.zeros(pq_capacity)
-    pq_size = 0
-    # MF replay buffer, newest first (or the persisting shuffled order of X14).
-    buf_s = np.zeros(buffer_size, dtype=np.int64)
-    buf_a = np.zeros(buffer_size, dtype=np.int64)
-    buf_n = np.zeros(buffer_size, dtype=np.int64)
-    buf_r = np.zeros(buffer_size)
-    tmp_s = np.zeros(buffer_size, dtype=np.int64)
-    tmp_a = np.zeros(buffer_size, dtype=np.int64)
-    tmp_n = np.zeros(buffer_size, dtype=np.int64)
-    tmp_r = np.zeros(buffer_size)
-    buf_len = 0
+    st = new_agent_state(n_states, n_actions, params)
 
     trial_reward = np.zeros(n_trials)
     trial_actions = np.zeros(n_trials, dtype=np.int64)
@@ -448,39 +667,17 @@ def _simulate_kernel(  # noqa: C901 - one individual's whole life, kept in one c
     replay_counts = np.zeros((n_snap, n_states, n_actions), dtype=np.int64)
     dummy_counts = np.zeros((n_states, n_actions), dtype=np.int64)
 
-    # Pre-training (E1 reference, X3): a random walk that trains only the model.
-    s = pretrain_start
-    for _ in range(pretrain_steps if agent_kind == 3 else 0):
-        n_moves = 0
-        for a in range(n_actions):
-            if pretrain_actions[s, a]:
-                n_moves += 1
-        pick = int(rng.random() * n_moves)
-        a = 0
-        for b in range(n_actions):
-            if pretrain_actions[s, b]:
-                if pick == 0:
-                    a = b
-                    break
-                pick -= 1
-        s_next = _sample_index(transition_cdf[s, a], rng.random())
-        visits[s, a] += 1.0
-        model_counts[s, a, s_next] += 1.0
-        for k in range(n_states):
-            model[s, a, k] *= 1.0 - 1.0 / visits[s, a]
-        model[s, a, s_next] += 1.0 / visits[s, a]
-        s = s_next
+    if agent_kind == MB_PRIORITIZED_SWEEPING:
+        _pretrain(st, params, transition_cdf, pretrain_actions, rng)
 
+    q = st.q
     step = 0
     last_replay_step = 0
     n_done = 0
     error_code = 0
     error_trial = -1
     for trial in range(n_trials):
-        snap = -1
-        for k in range(n_snap):
-            if snapshot_trials[k] == trial:
-                snap = k
+        snap = _snapshot_index(snapshot_trials, trial)
         record = snap >= 0
         counts = replay_counts[snap] if record else dummy_counts
         s = start_state
@@ -490,96 +687,31 @@ def _simulate_kernel(  # noqa: C901 - one individual's whole life, kept in one c
         while True:
             if phase_by_step:
                 phase = _phase_at(phase_starts, step)
-            a = _softmax_sample(q[s], allowed[s], beta, rng.random())
-            s_next = _sample_index(transition_cdf[s, a], rng.random())
+            a = softmax_sample(q[s], allowed[s], params.beta, rng.random())
+            s_next = inverse_cdf_index(transition_cdf[s, a], rng.random())
             r = rewards[phase, s, a, s_next]
             log_s = _grow(log_s, step + 1)
             log_a = _grow(log_a, step + 1)
             log_n = _grow(log_n, step + 1)
-            if step + 1 > log_r.shape[0]:
-                bigger = np.zeros(2 * log_r.shape[0])
-                bigger[: log_r.shape[0]] = log_r
-                log_r = bigger
+            log_r = _grow_float(log_r, step + 1)
             log_s[step], log_a[step], log_n[step], log_r[step] = s, a, s_next, r
             trial_reward[trial] += r
-            if agent_kind == 3:
-                visits[s, a] += 1.0
-                model_counts[s, a, s_next] += 1.0
-                for k in range(n_states):
-                    model[s, a, k] *= 1.0 - 1.0 / visits[s, a]
-                model[s, a, s_next] += 1.0 / visits[s, a]
-                reward_sas[s, a, s_next] = r
-                reward_sa[s, a] = r
-                new_value = _mb_backup(q, model, reward_sas, reward_sa, per_transition, gamma, s, a)
-                change = abs(new_value - q[s, a])
-                q[s, a] = new_value
-                pq_size = _pq_insert(pq_s, pq_a, pq_p, pq_size, s, a, change, epsilon, evict_lowest)
-                if online_predecessors and change > epsilon:
-                    pq_size = _queue_predecessors(
-                        s, change, q, model, model_counts, reward_sas, reward_sa, pq_s, pq_a,
-                        pq_p, pq_size, gamma, epsilon, rule_above_uniform, priority_arrival,
-                        per_transition, shuffle_predecessors, evict_lowest, rng,
-                    )  # fmt: skip
+            if agent_kind == MB_PRIORITIZED_SWEEPING:
+                _mb_real_step(st, params, s, a, r, s_next, rng)
             else:
-                q[s, a] += alpha * (r + gamma * _state_value(q, s_next) - q[s, a])
+                v_next = _state_value(q, s_next)
+                q[s, a] += q_learning_increment(
+                    q[s, a], r, params.gamma, v_next, False, params.alpha
+                )
             step += 1
             n_steps += 1
             end = s_next == trial_end_states[phase]
             due = (end and replay_at_trial_end) or replay_states[s_next]
-            if due and agent_kind != 0:
-                # The replay phase: MF buffers take the transitions since the last replay.
-                if agent_kind == 3:
-                    if unbounded_tail:
-                        # X4: the phase keeps only the N lowest entries (the front of the list)
-                        pq_size = min(pq_size, buffer_size)
-                    backups, cycles, pq_size = _ps_replay(
-                        q, model, model_counts, reward_sas, reward_sa, pq_s, pq_a, pq_p,
-                        pq_size, buffer_size, gamma, epsilon, ps_stop, max_repetitions, ps_reinsert,
-                        only_if_changed, rule_above_uniform, priority_arrival, per_transition,
-                        shuffle_predecessors, evict_lowest, counts, record, rng,
-                    )  # fmt: skip
-                    passes = cycles
-                else:
-                    n_new = min(step - last_replay_step, buffer_size)
-                    keep = min(buf_len, buffer_size - n_new)
-                    for k in range(n_new):
-                        i = step - 1 - k
-                        tmp_s[k], tmp_a[k], tmp_n[k], tmp_r[k] = (
-                            log_s[i],
-                            log_a[i],
-                            log_n[i],
-                            log_r[i],
-                        )
-                    for k in range(keep):
-                        tmp_s[n_new + k], tmp_a[n_new + k] = buf_s[k], buf_a[k]
-                        tmp_n[n_new + k], tmp_r[n_new + k] = buf_n[k], buf_r[k]
-                    buf_len = n_new + keep
-                    for k in range(buf_len):
-                        buf_s[k], buf_a[k], buf_n[k], buf_r[k] = (
-                            tmp_s[k],
-                            tmp_a[k],
-                            tmp_n[k],
-                            tmp_r[k],
-                        )
-                    shuffled = agent_kind == 2
-                    if shuffled and shuffle_reference:
-                        order = np.arange(buf_len)
-                        _shuffle(order, buf_len, rng)
-                        for k in range(buf_len):
-                            j = order[k]
-                            buf_s[k], buf_a[k], buf_n[k], buf_r[k] = (
-                                tmp_s[j],
-                                tmp_a[j],
-                                tmp_n[j],
-                                tmp_r[j],
-                            )
-                        shuffled = False  # the buffer itself is now in its replay order
-                    passes = _mf_replay(
-                        q, buf_s, buf_a, buf_r, buf_n, buf_len, shuffled, reshuffle_each_pass,
-                        alpha, gamma, epsilon, mf_stop, fixed_repetitions, max_repetitions,
-                        counts, record, rng,
-                    )  # fmt: skip
-                    backups = passes * buf_len
+            if due and agent_kind != MF_NO_REPLAY:
+                backups, passes = _replay_phase(
+                    st, params, agent_kind, log_s, log_a, log_n, log_r, step, last_replay_step,
+                    counts, record, rng,
+                )  # fmt: skip
                 last_replay_step = step
                 if passes < 0:
                     error_code = ERROR_REPLAY_CAP
@@ -590,7 +722,7 @@ def _simulate_kernel(  # noqa: C901 - one individual's whole life, kept in one c
             s = s_next
             if end:
                 break
-            if n_steps >= max_steps_per_trial:
+            if n_steps >= params.max_steps_per_trial:
                 error_code = ERROR_TRIAL_TOO_LONG
                 error_trial = trial
                 break
