@@ -37,14 +37,16 @@ def ratio_dataset():
 def test_estimators_against_hand_computed_values():
     data = ratio_dataset()
     behavior = [np.zeros(2), np.zeros(2)]
-    res = ope.importance_sampling_estimates(
-        data,
-        lambda obs, act: act[:, 0],
-        behavior,
-        gamma=0.5,
-        rng=np.random.default_rng(0),
-        n_bootstrap=50,
-    )
+    with pytest.warns(ope.OPEWarning, match="1.80 of 2 episodes"):  # 2 episodes: ESS < 10
+        res = ope.importance_sampling_estimates(
+            data,
+            lambda obs, act: act[:, 0],
+            behavior,
+            gamma=0.5,
+            rng=np.random.default_rng(0),
+            n_bootstrap=50,
+            force=True,
+        )
     # G = (1, 2); rho_total = (1, 2); rho_{0:t}: (2, 1) and (0.5, 2)
     assert res["is"].estimate == pytest.approx((1 * 1 + 2 * 2) / 2)
     assert res["wis"].estimate == pytest.approx(5 / 3)
@@ -184,3 +186,69 @@ def test_ope_ground_truth_on_pendulum():
     )
     assert res_est["wis"].contains(truth), (res_est["wis"], truth)
     assert abs(res_est["wis"].estimate - truth) < 0.25 * abs(truth), (res_est["wis"], truth)
+
+
+def collapsed_dataset(n=30):
+    """``n`` one-step episodes, reward i, the log-ratio of episode 0 is 20 (the rest 0)."""
+    episodes = []
+    for i in range(n):
+        log_ratio = 20.0 if i == 0 else 0.0
+        episodes.append(
+            Episode(
+                observations=np.zeros((2, 1)),
+                actions=np.array([[log_ratio]]),
+                rewards=np.array([float(i)]),
+                terminations=np.array([True]),
+                truncations=np.array([False]),
+            )
+        )
+    return OfflineDataset(episodes)
+
+
+def test_collapsed_weights_give_no_interval_and_a_warning():
+    data = collapsed_dataset()
+    behavior = [np.zeros(1)] * data.n_episodes
+    args = (data, lambda obs, act: act[:, 0], behavior, 0.9, np.random.default_rng(0), 200)
+    with pytest.warns(ope.OPEWarning, match=r"my policy: effective sample size 1.00 of 30"):
+        res = ope.importance_sampling_estimates(*args, policy="my policy")
+    # one weight e^20 against 29 weights of 1: ESS = (e^20 + 29)^2 / (e^40 + 29) = 1 + 5.9e-8
+    w = np.r_[math.exp(20.0), np.ones(29)]
+    assert res["wis"].ess == pytest.approx(w.sum() ** 2 / (w**2).sum(), rel=1e-12)
+    for r in res.values():
+        assert not r.reliable and math.isnan(r.ci_low) and math.isnan(r.ci_high)
+        assert r.policy == "my policy" and "no interval given" in r.note
+    # WIS is (almost) the dominant episode's return, 0: exactly what must not be trusted
+    assert res["wis"].estimate == pytest.approx(np.dot(w, np.arange(30)) / w.sum())
+    with pytest.warns(ope.OPEWarning, match="forced"):
+        forced = ope.importance_sampling_estimates(*args, force=True)
+    assert not forced["wis"].reliable and forced["wis"].ci_low <= forced["wis"].ci_high
+    # the same data with equal weights are reliable and give an interval
+    flat = [np.full(1, 0.0)] * data.n_episodes
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ok = ope.importance_sampling_estimates(
+            data, lambda obs, act: np.zeros(len(obs)), flat, 0.9, np.random.default_rng(0), 200
+        )
+    assert ok["wis"].reliable and ok["wis"].ess == pytest.approx(30.0)
+    assert ok["wis"].contains(14.5)
+
+
+@pytest.mark.parametrize(
+    ("horizon", "gamma", "backups"), [(200, 0.99, 200), (1000, 0.99, 459), (20, 0.9, 20)]
+)
+def test_fqe_config_has_enough_backups_for_the_horizon(horizon, gamma, backups):
+    eps = [
+        Episode(
+            np.zeros((horizon + 1, 1)),
+            np.zeros((horizon, 1)),
+            np.zeros(horizon),
+            np.zeros(horizon, bool),
+            np.r_[np.zeros(horizon - 1, bool), True],
+        )
+    ]
+    cfg = ope.fqe_config_for(OfflineDataset(eps), gamma)
+    # ceil(log 0.01 / log 0.99) = 459: gamma^459 = 0.0099 <= 1 % < gamma^458
+    assert cfg.steps // cfg.target_update_every == backups
+    assert ope.fqe_config_for(OfflineDataset(eps), gamma, steps=7).steps == 7

@@ -22,6 +22,13 @@ largest weight's share. When the behaviour density is not logged (human data), i
 stopping on held-out episodes, cross-fitted (an episode's density comes from a model that did not
 see it) and floored at ``log_prob_floor`` (spec §6).
 
+**Degenerate weights.** Below :data:`MIN_ESS` effective episodes the IS-type estimates come
+with no interval (``ci_low = ci_high = nan``), ``reliable = False``, a note and an
+:class:`OPEWarning`; ``force=True`` computes the bootstrap interval anyway (still flagged).
+FQE needs no weights and is the headline estimate; with ``n_refits > 0`` its interval comes
+from refits on bootstrap resamples of the episodes. Every result carries ``policy``, a label
+of the policy it evaluates (e.g. a deterministic policy or its Gaussian surrogate).
+
 Policies are passed as callables in dataset units: ``target_log_prob(obs (N, d_s), actions (N,
 d_a)) -> (N,)`` and, for FQE, ``sample(obs, n, rng) -> (N, n, d_a)``; see
 :class:`neurorl.offline.policy.SavedPolicy` and :class:`neurorl.offline.pendulum.GaussianPolicy`.
@@ -30,6 +37,7 @@ d_a)) -> (N,)`` and, for FQE, ``sample(obs, n, rng) -> (N, n, d_a)``; see
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -43,6 +51,28 @@ from neurorl.offline.nets import CriticEnsemble, gaussian_log_prob, make_mlp
 
 LogProb = Callable[[NDArray[Any], NDArray[Any]], NDArray[Any]]
 Sampler = Callable[[NDArray[Any], int, np.random.Generator], NDArray[Any]]
+
+
+MIN_ESS = 10.0
+r"""Effective sample size below which IS-type estimates get no interval (and a warning).
+
+Kish's ESS :math:`m = (\sum_i \rho_i)^2/\sum_i \rho_i^2` is the number of equally weighted
+episodes with the same variance of a weighted mean. The percentile bootstrap over episodes
+behaves like a normal interval, :math:`\pm 1.96\,\hat\sigma/\sqrt m`, while a mean of ``m``
+draws needs Student's :math:`t_{m-1}`: at :math:`m = 10`, :math:`t_{9, 0.975} = 2.26`, so the
+interval is 13 % too narrow (1.96/2.26 = 0.87); at :math:`m = 5` 30 % (2.78), at
+:math:`m = 2` 85 % (12.7). Worse, at small ``m`` the replicates mostly re-draw the same one or
+two dominant episodes, so the interval collapses around their return (measured on a trained
+TD3+BC policy, issue 27: ESS 2.1 of 300, one episode with 67 % of the weight, WIS -0.73
+[-1.05, -0.27] against a true -41.7; at ESS 1.0 WIS's interval ends at its own estimate).
+10 keeps the shortfall of the interval near 13 % and refuses every case where a handful of
+episodes carry the estimate. The criterion uses the trajectory weights for all four
+estimators (the per-decision ones have larger ESS at early steps but the same collapse at late
+steps, where the cumulative weights are those of whole trajectories)."""
+
+
+class OPEWarning(UserWarning):
+    """An off-policy estimate is unreliable (too few effective episodes)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,6 +91,12 @@ class OPEResult:
     """Largest trajectory weight / sum of weights (1/n for FQE)."""
     n_episodes: int
     """Episodes used."""
+    policy: str = "target policy"
+    """Which policy the estimate is for (e.g. a deterministic policy or its Gaussian surrogate)."""
+    reliable: bool = True
+    """False when the weights are degenerate (ESS below ``min_ess``); then read ``note``."""
+    note: str = ""
+    """Why the estimate is flagged, or what its interval covers."""
 
     def contains(self, value: float) -> bool:
         """Whether ``value`` lies in the confidence interval."""
@@ -157,20 +193,51 @@ def importance_sampling_estimates(
     rng: np.random.Generator,
     n_bootstrap: int = 1000,
     level: float = 0.95,
+    min_ess: float = MIN_ESS,
+    force: bool = False,
+    policy: str = "target policy",
+    warn: bool = True,
 ) -> dict[str, OPEResult]:
-    """IS, per-decision IS, WIS and weighted PDIS, keys ``is, pdis, wis, wpdis``."""
+    """IS, per-decision IS, WIS and weighted PDIS, keys ``is, pdis, wis, wpdis``.
+
+    Args:
+        dataset: the logged episodes.
+        target_log_prob: log-density of the evaluated policy (module docstring).
+        behavior_log_probs: per-episode behaviour log-densities.
+        gamma: discount factor.
+        rng: source of the bootstrap resamples.
+        n_bootstrap: bootstrap replicates over episodes.
+        level: confidence level of the intervals.
+        min_ess: below this effective sample size (:data:`MIN_ESS`, justified there) the
+            results have no interval, ``reliable=False`` and a note.
+        force: give the bootstrap intervals even below ``min_ess`` (still flagged).
+        policy: label of the evaluated policy, copied into each result.
+        warn: emit an :class:`OPEWarning` when the weights are degenerate.
+    """
     padded = _pad(dataset, step_log_ratios(dataset, target_log_prob, behavior_log_probs), gamma)
     n = dataset.n_episodes
     point = _estimates(padded, np.arange(n)[None])
-    boot = _estimates(padded, rng.integers(0, n, size=(n_bootstrap, n)))
     last = padded.cum_log_ratio[:, -1]
     ess = effective_sample_size(last)
     w = np.exp(last - last.max())
     share = float(w.max() / w.sum())
+    reliable = ess >= min_ess
+    note = ""
+    if not reliable:
+        note = (
+            f"effective sample size {ess:.2f} of {n} episodes is below {min_ess:g} (the largest "
+            f"weight carries {100 * share:.0f} %): the IS-type estimates rest on a few episodes"
+            + ("; bootstrap interval forced" if force else "; no interval given")
+        )
+        if warn:
+            warnings.warn(f"{policy}: {note}", OPEWarning, stacklevel=2)
+    boot = None
+    if reliable or force:
+        boot = _estimates(padded, rng.integers(0, n, size=(n_bootstrap, n)))
     results = {}
     for name, value in point.items():
-        low, high = bootstrap_interval(boot[name], level)
-        results[name] = OPEResult(float(value[0]), low, high, ess, share, n)
+        low, high = (math.nan, math.nan) if boot is None else bootstrap_interval(boot[name], level)
+        results[name] = OPEResult(float(value[0]), low, high, ess, share, n, policy, reliable, note)
     return results
 
 
@@ -424,6 +491,8 @@ def fitted_q_evaluation(
     n_bootstrap: int = 1000,
     level: float = 0.95,
     n_refits: int = 0,
+    policy: str = "target policy",
+    progress: Callable[[int, int], None] | None = None,
 ) -> OPEResult:
     r"""FQE estimate of the policy with sampler ``sample`` (module docstring).
 
@@ -438,6 +507,10 @@ def fitted_q_evaluation(
       replacement (each with its own normalisation, action bank and initialisation), and the
       interval is the percentile interval of the ``B`` estimates. This covers the regression
       error too, at ``B`` times the cost (use ``B`` of 20 to 200).
+
+    ``policy`` labels the result; ``progress(done, total)`` is called after each fit (the
+    full-data fit and every refit). The result's ``ess`` is the number of episodes (FQE has no
+    weights) and ``note`` says what the interval covers.
     """
     if n_refits < 0:
         raise ValueError(f"n_refits must be >= 0, got {n_refits}")
@@ -445,6 +518,8 @@ def fitted_q_evaluation(
     rng = np.random.default_rng(seed)
     data = _fqe_inputs(dataset, sample, config, rng)
     v0 = _fit_fqe(data, gamma, config, torch.Generator().manual_seed(seed))
+    if progress is not None:
+        progress(1, 1 + n_refits)
     if n_refits == 0:
         boot = v0[rng.integers(0, len(v0), size=(n_bootstrap, len(v0)))].mean(-1)
     else:
@@ -456,5 +531,43 @@ def fitted_q_evaluation(
             refit_data = _fqe_inputs(resample, sample, config, refit_rng)
             gen = torch.Generator().manual_seed(int(refit_seed))
             boot[b] = _fit_fqe(refit_data, gamma, config, gen).mean()
+            if progress is not None:
+                progress(b + 2, 1 + n_refits)
     low, high = bootstrap_interval(boot, level)
-    return OPEResult(float(v0.mean()), low, high, float(len(v0)), 1.0 / len(v0), len(v0))
+    note = (
+        f"interval from {n_refits} FQE refits on bootstrap resamples of the episodes"
+        if n_refits
+        else "interval over start states of one fit only (not the regression error; use n_refits)"
+    )
+    n = len(v0)
+    return OPEResult(float(v0.mean()), low, high, float(n), 1.0 / n, n, policy, True, note)
+
+
+def fqe_config_for(
+    dataset: OfflineDataset, gamma: float, tolerance: float = 0.01, **fields: Any
+) -> FQEConfig:
+    r"""An :class:`FQEConfig` with enough Bellman backups for the data's horizon.
+
+    FQE with a hard target update every ``U`` steps performs about ``steps / U`` backups
+    (value iterations). A finite-horizon problem with every episode cut at ``H`` (the default
+    ``finite_horizon`` treatment) is solved exactly after ``H`` backups; a discounted one needs
+    :math:`K = \lceil \log(\text{tolerance}) / \log\gamma \rceil` backups to shrink the
+    initial error to ``tolerance`` of its size (459 for gamma 0.99 and 1 %). The default is
+    ``K = min(H, that)`` backups of ``U = 50`` steps each at lr 1e-3, batch 256 and 2x64
+    (checked on Pendulum, docs/offline.md: 5,000 steps with a target update every 100 give 50
+    backups, far too few for horizon 200 at gamma 0.99). ``fields`` override any field,
+    ``steps`` included.
+    """
+    lengths = {ep.length for ep in dataset.episodes}
+    discounted = math.ceil(math.log(tolerance) / math.log(gamma)) if 0 < gamma < 1 else max(lengths)
+    backups = min(max(lengths), discounted)
+    every = int(fields.pop("target_update_every", 50))
+    base: dict[str, Any] = {
+        "hidden": (64, 64),
+        "lr": 1e-3,
+        "batch_size": 256,
+        "steps": backups * every,
+        "target_update_every": every,
+    }
+    base.update(fields)
+    return FQEConfig(**base)

@@ -17,6 +17,7 @@ needs only torch and numpy; it does not import the TD3+BC or CQL code.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -103,8 +104,8 @@ class SavedPolicy:
     def log_prob(self, obs: NDArray[Any], actions: NDArray[Any]) -> NDArray[np.float64]:
         r"""Log-density ``(N,)`` of dataset-unit actions, including the scaling Jacobian.
 
-        ``tanh_gaussian``: the exact tanh-Gaussian density (actions are clamped into
-        (-1, 1) after scaling). ``deterministic``: :math:`\mathcal N(\pi(s), \sigma^2)` in scaled
+        ``tanh_gaussian``: the exact tanh-Gaussian density (actions on or outside the bounds
+        are clamped 1e-6 inside them after scaling, with a warning that counts them). ``deterministic``: :math:`\mathcal N(\pi(s), \sigma^2)` in scaled
         units, the stochastic surrogate (this evaluates the surrogate, not the deterministic
         policy).
         """
@@ -116,6 +117,15 @@ class SavedPolicy:
             z = (a_n - torch.tanh(mean).double()) / self.sigma
             lp = (-0.5 * z**2 - math.log(self.sigma) - 0.5 * math.log(2 * math.pi)).sum(-1)
             return np.asarray(lp.numpy() + jac)
+        outside = int((a_n.abs() >= 1 - 1e-6).any(-1).sum())
+        if outside:  # the density there is 0 (or undefined): say so instead of clamping silently
+            warnings.warn(
+                f"{outside} of {a_n.shape[0]} actions lie on or outside the tanh-Gaussian "
+                "policy's action bounds; their log-density is that of the action clamped to "
+                "1e-6 inside the bounds (the exact density there is 0)",
+                UserWarning,
+                stacklevel=2,
+            )
         clipped = a_n.clamp(-1 + 1e-6, 1 - 1e-6)
         pre = torch.atanh(clipped)
         std = log_std.double().exp()
@@ -123,6 +133,33 @@ class SavedPolicy:
         log_gauss = (-0.5 * z**2 - log_std.double() - 0.5 * math.log(2 * math.pi)).sum(-1)
         log_jac_tanh = torch.log1p(-(clipped**2)).sum(-1)
         return np.asarray((log_gauss - log_jac_tanh).numpy() + jac)
+
+    def label(self, stochastic: bool) -> str:
+        """Which policy an estimate is for.
+
+        ``stochastic=True``: the density used by IS-type estimators and :meth:`sample`;
+        ``False``: the deterministic actions of :meth:`__call__` that rollouts use.
+        """
+        if self.kind == "deterministic":
+            if stochastic:
+                return (
+                    f"Gaussian surrogate N(pi(s), {self.sigma:g}^2) of the deterministic policy "
+                    "(sigma in [-1, 1] action units)"
+                )
+            return "deterministic policy pi(s)"
+        if stochastic:
+            return "tanh-Gaussian policy (stochastic)"
+        return "deterministic tanh(mean) of the tanh-Gaussian policy"
+
+    def sample_deterministic(
+        self, obs: NDArray[Any], n_samples: int, rng: np.random.Generator
+    ) -> NDArray[np.float32]:
+        """:meth:`__call__`'s actions repeated, ``(N, n_samples, d_a)``.
+
+        For FQE of the deployed (deterministic) policy; ``rng`` is unused.
+        """
+        actions = self(obs)
+        return np.repeat(actions[:, None, :], n_samples, axis=1)
 
     def sample(
         self, obs: NDArray[Any], n_samples: int, rng: np.random.Generator

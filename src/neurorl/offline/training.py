@@ -14,7 +14,8 @@ evaluating never changes the training trajectory, and resuming from a checkpoint
 remaining updates bit for bit (``torch.use_deterministic_algorithms(True)``, one thread).
 
 Evaluation: weighted IS (and per-decision WIS) of the current policy on the held-out episodes
-(for TD3+BC its Gaussian surrogate, sigma ``ope_sigma``), with the behaviour density logged in
+(for TD3+BC its Gaussian surrogate, sigma ``ope_sigma``; ``eval/ope_reliable`` is 0 when their
+effective sample size is below ``ope.MIN_ESS``, and then the two estimates are not to be read), with the behaviour density logged in
 the dataset or else a cross-fitted conditional Gaussian (:mod:`neurorl.offline.ope`); the mean
 test-set Bellman target and Q gap; and, when the dataset names a Gymnasium env, the mean return
 of ``n_eval_episodes`` deterministic rollouts.
@@ -303,12 +304,21 @@ class Trainer:
                 self.test_set, self.train_set, seed=self.eval_seed
             )
         results = ope.importance_sampling_estimates(
-            self.test_set, policy.log_prob, self._behavior, gamma, rng, n_bootstrap=200
+            self.test_set,
+            policy.log_prob,
+            self._behavior,
+            gamma,
+            rng,
+            n_bootstrap=200,
+            policy=policy.label(stochastic=True),
+            warn=False,  # logged instead: eval/ope_reliable
         )
         out: dict[str, float] = {}
         for name in ("wis", "wpdis"):
             out[f"eval/{name}"] = results[name].estimate
         out["eval/ess"] = results["wis"].ess
+        # 0 when the ESS is below ope.MIN_ESS: then eval/wis and eval/wpdis rest on a few episodes
+        out["eval/ope_reliable"] = float(results["wis"].reliable)
         if self.dataset.env_id is not None and self.train_config.n_eval_episodes:
             horizon = self.dataset.metadata.get("max_episode_steps")
             returns = rollout_returns(
