@@ -8,9 +8,11 @@ shown only with ``neurorl --debug`` (or ``NEURORL_DEBUG=1``); ``run.log`` keeps 
 
 from __future__ import annotations
 
+import difflib
 import os
 import sys
 import traceback
+from collections.abc import Iterable
 from typing import NoReturn
 
 import typer
@@ -43,6 +45,18 @@ def message_of(exc: BaseException) -> str:
     if isinstance(exc, KeyError) and exc.args:
         return str(exc.args[0])
     return str(exc) or type(exc).__name__
+
+
+def did_you_mean(word: str, options: Iterable[str]) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``options`` to a misspelt ``word``, else ``""``."""
+    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def warn(message: str) -> None:
+    """Print ``warning: MESSAGE`` on stderr, verbatim."""
+    typer.secho("warning: ", fg=typer.colors.YELLOW, err=True, nl=False)
+    typer.echo(message, err=True)
 
 
 def fail(message: str, *, code: int = USAGE_ERROR, exc: BaseException | None = None) -> NoReturn:

@@ -175,7 +175,8 @@ EXPERIMENT = register(
         plot=plot,
         presets={"paper": GridworldConfig()},
         quick=lambda c: dataclasses.replace(c, n_seeds=4, n_episodes=100),
-        cli_aliases={"agents": "n_seeds", "seeds": "n_seeds", "episodes": "n_episodes"},
+        cli_aliases={"seeds": "n_seeds", "episodes": "n_episodes"},
+        deprecated_aliases={"agents": "seeds"},  # it counted seeds, not agent types
         claims=claims,
         reproductions=("lectures",),
         order=3,

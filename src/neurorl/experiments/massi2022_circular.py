@@ -1,6 +1,6 @@
 """Massi et al. (2022), experiment 2: the circular maze learned by a robot (section 3, Table 2).
 
-``neurorl run massi2022-circular [--agents N] [--seed S] [--variant paper|reference]``
+``neurorl run massi2022-circular [--individuals N] [--seed S] [--variant paper|reference]``
 simulates ``N`` individuals of each of the four agents (MF no replay, MF backward replay, MF
 shuffled replay, MB prioritized sweeping) for 50 trials in the 36-state circular maze, in its
 deterministic and its stochastic version. Every trial starts in state 35 and ends on entering
@@ -410,7 +410,9 @@ EXPERIMENT = register(
         plot=plot,
         presets={"paper": CircularConfig(), "reference": REFERENCE},
         quick=lambda c: dataclasses.replace(c, n_individuals=20, individuals_per_unit=20),
-        cli_aliases={"agents": "n_individuals"},
+        cli_aliases={"individuals": "n_individuals"},
+        # --agents counted individuals, while the config key "agents" lists agent types.
+        deprecated_aliases={"agents": "individuals"},
         claims=claims,
         reproductions=("massi2022",),
         order=20,
@@ -521,7 +523,9 @@ SWEEP = register(
         quick=lambda c: dataclasses.replace(
             c, alphas=(0.2, 0.5, 0.8), n_individuals=4, individuals_per_unit=4
         ),
-        cli_aliases={"agents": "n_individuals"},
+        cli_aliases={"individuals": "n_individuals"},
+        # --agents counted individuals, while the config key "agents" lists agent types.
+        deprecated_aliases={"agents": "individuals"},
         claims=sweep_claims,
         reproductions=("massi2022",),
         order=30,

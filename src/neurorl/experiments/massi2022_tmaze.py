@@ -1,6 +1,6 @@
 """Massi et al. (2022), experiment 1: the multiple T-maze with four replay agents (section 2).
 
-``neurorl run massi2022-tmaze [--agents N] [--seed S] [--variant paper|reference]`` simulates
+``neurorl run massi2022-tmaze [--individuals N] [--seed S] [--variant paper|reference]`` simulates
 ``N`` individuals of each agent of Table 1 (MF without replay, MF backward replay, MF shuffled
 replay, MB prioritized sweeping with one queue entry per (state, action)) for 100 trials with
 the reward on the left arm and 100 trials with it on the right arm, and writes
@@ -287,7 +287,9 @@ EXPERIMENT = register(
         plot=plot,
         presets={"paper": TMazeConfig(), "reference": REFERENCE},
         quick=lambda c: dataclasses.replace(c, n_individuals=10, individuals_per_unit=10),
-        cli_aliases={"agents": "n_individuals"},
+        cli_aliases={"individuals": "n_individuals"},
+        # --agents counted individuals, while the config key "agents" lists agent types.
+        deprecated_aliases={"agents": "individuals"},
         claims=claims,
         reproductions=("massi2022",),
         order=10,

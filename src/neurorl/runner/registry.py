@@ -60,7 +60,9 @@ class Experiment:
     quick: Callable[[Any], Any] | None = None
     """Shrink a config for ``--quick`` (smoke runs, the demo)."""
     cli_aliases: Mapping[str, str] = field(default_factory=dict)
-    """Command-line option names mapped to config fields, e.g. ``{"agents": "n_individuals"}``."""
+    """Command-line option names mapped to config fields, e.g. ``{"individuals": "n_individuals"}``."""
+    deprecated_aliases: Mapping[str, str] = field(default_factory=dict)
+    """Old option names still accepted, with a warning, mapped to the option that replaces them."""
     claims: Callable[[ResultsDir], list[Claim]] | None = None
     """The paper's claims checked on saved results, for ``neurorl reproduce`` reports."""
     reproductions: tuple[str, ...] = ()

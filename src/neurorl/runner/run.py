@@ -36,6 +36,16 @@ class RunError(RuntimeError):
     """A run could not start, or some of its units failed (the others were completed)."""
 
 
+class RunInterrupted(RuntimeError):
+    """SIGINT or SIGTERM stopped a run; the units finished before it are saved."""
+
+    def __init__(self, finished: int, total: int, path: Path) -> None:
+        super().__init__(f"interrupted after {finished} of {total} units")
+        self.finished = finished
+        self.total = total
+        self.path = path
+
+
 def resume_config(out: Path) -> tuple[Experiment, Any, int]:
     """Read back ``(experiment, config, seed)`` of an interrupted run to resume it."""
     results = ResultsDir(out)
