@@ -200,7 +200,9 @@ def test_td3bc_full_loss_gradients_equal_an_independent_model(dtype, by_hand):
     q_data = plain_q(nets, b.observations, b.actions.unsqueeze(1))[..., 0]
     ((q_data - y) ** 2).mean(1).sum().backward()
     kappa = max(1.0, float(y.norm() / (q_data - y).detach().norm()))
-    for got, ref in zip(critic.member_parameters(), critic_grads_as_fused(nets, critic)):
+    for got, ref in zip(
+        critic.member_parameters(), critic_grads_as_fused(nets, critic), strict=True
+    ):
         assert rel_err(got.grad, ref) < TOL[dtype] * kappa
     # actor: -lambda mean Q1(s, pi(s)) + mean (pi(s) - a)^2, lambda = alpha / mean|Q1| detached
     frozen = [copy.deepcopy(n).requires_grad_(False) for n in nets[:1]]
@@ -269,7 +271,9 @@ def test_cql_full_loss_gradients_with_31_actions_per_state(dtype):
     gap = log_integral.mean(1) - q_data.mean(1)
     (((q_data - y) ** 2).mean(1) + config.cql_weight * gap).sum().backward()
     kappa = max(1.0, float(y.norm() / (q_data - y).detach().norm()))
-    for got, ref in zip(critic.member_parameters(), critic_grads_as_fused(nets, critic)):
+    for got, ref in zip(
+        critic.member_parameters(), critic_grads_as_fused(nets, critic), strict=True
+    ):
         assert rel_err(got.grad, ref) < TOL[dtype] * kappa
     # actor: mean(alpha log pi(a~|s) - min_k Q_k(s, a~)), critics frozen
     frozen = [copy.deepcopy(net).requires_grad_(False) for net in nets]
