@@ -165,22 +165,26 @@ def test_malformed_file_error_names_file_and_line(
 
 
 def test_counts_duplicate_lines(tmp_path: Path) -> None:
+    # require_exits=False: these two-state files lead to state 1 and never leave it.
     p = write(tmp_path, "dup.txt", "0,0,1, 2.0\n\n0,0,1, 1.0\n")
     with raises_at(p, 3, "already listed at line 1"):
-        load_transition_counts(p)
-    assert load_transition_counts(p, duplicates="sum").counts[0, 0, 1] == 3
+        load_transition_counts(p, require_exits=False)
+    assert load_transition_counts(p, duplicates="sum", require_exits=False).counts[0, 0, 1] == 3
 
 
 def test_counts_short_line_only_skipped_at_the_end(tmp_path: Path) -> None:
     p = write(tmp_path, "mid.txt", "0,0,1, 2.0\n31\n0,1,1, 1.0\n")
     with raises_at(p, 2, "expected 4 comma-separated fields"):
         load_transition_counts(p)
-    assert load_transition_counts(p, short_lines="skip").total == 3
+    assert load_transition_counts(p, short_lines="skip", require_exits=False).total == 3
     p = write(tmp_path, "end.txt", "0,0,1, 2.0\n0,1,1, 1.0\n31")
-    counts = load_transition_counts(p)
+    counts = load_transition_counts(p, require_exits=False)
     assert counts.total == 3 and counts.skipped_lines == (3,)
     with raises_at(p, 3, "expected 4"):
         load_transition_counts(p, short_lines="error")
+    # with the default check, state 1 (reached, never left) marks the file as cut short
+    with raises_at(p, 3, re.escape("1 state(s) have no outgoing count: 1 (state 1 is reached")):
+        load_transition_counts(p)
 
 
 def test_realistic_world_errors(tmp_path: Path) -> None:

@@ -11,9 +11,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from neurorl.data import BUNDLED, DataDirError, missing_files
+from neurorl.data import BUNDLED, DataDirError, data_root, missing_files
+from neurorl.envs.tabular import MDPValidationError
 from neurorl.envs.tmaze import load_tmaze
 from neurorl.robot.formats import (
+    RobotDataError,
     load_state_coords,
     load_transition_counts,
     load_transition_table,
@@ -27,7 +29,7 @@ from neurorl.robot.real_arena import (
     load_pose_log,
     load_realistic_world,
 )
-from neurorl.robot.worlds import CIRCULAR_N_STATES
+from neurorl.robot.worlds import CIRCULAR_N_STATES, circular_maze, realistic_world
 
 _REAL = "combining_MB_MF_replay"
 _REAL_N_STATES = 38
@@ -56,6 +58,71 @@ LOADERS: dict[str, Callable[[Path], object]] = {
 documentation only; ``mymap.pgm``: read through ``mymap.yaml``) are checked for presence."""
 
 
+def _circular_worlds(path: Path) -> None:
+    for world in ("deterministic", "stochastic"):
+        circular_maze(world, data_dir=path.parent)
+
+
+def _real_arena_world(path: Path) -> None:
+    realistic_world(data_dir=path.parent)
+
+
+WORLD_CHECKS: dict[str, Callable[[Path], None]] = {
+    "Massi2022/transitions.txt": _circular_worlds,
+    f"{_REAL}/realisticWorld": _real_arena_world,
+}
+"""File -> the build of the MDPs the experiments make from it. A file that every loader accepts
+can still make an invalid MDP (a state left without allowed actions); the build's error then
+names that file."""
+
+
+def check_file(root: Path, relative: str) -> None:
+    """Load one bundled file of ``root`` with its loader, then build the MDPs made from it.
+
+    Raises:
+        RobotDataError / ValueError: the loader's error (``file:line: problem``), or an
+            :class:`~neurorl.envs.tabular.MDPValidationError` of the build, re-raised as a
+            RobotDataError naming the file.
+    """
+    path = Path(root) / relative
+    loader = LOADERS.get(relative)
+    if loader is not None:
+        loader(path)
+    build = WORLD_CHECKS.get(relative)
+    if build is not None:
+        try:
+            build(path)
+        except RobotDataError:
+            raise
+        except (MDPValidationError, ValueError) as exc:
+            raise RobotDataError(
+                path, None, f"the MDP built from this file is invalid: {exc}"
+            ) from exc
+
+
+def check_experiment_data(experiment: str, root: Path | None = None) -> list[str]:
+    """Check the data files that ``experiment`` reads (``used_by`` in :data:`~neurorl.data.BUNDLED`).
+
+    ``neurorl run`` calls it before the first unit starts, so that a malformed file is refused
+    once, with its name and line, rather than by every unit after the work was spread out.
+
+    Args:
+        experiment: a registered experiment's name.
+        root: the data folder (default: :func:`neurorl.data.data_root`, i.e. ``$NEURORL_DATA``
+            or the bundled copy).
+
+    Returns:
+        The checked paths (empty for an experiment that reads no bundled data).
+    """
+    used = [entry.path for entry in BUNDLED if experiment in entry.used_by]
+    if not used:
+        return []
+    folder = data_root() if root is None else Path(root)
+    for relative in used:
+        check_file(folder, relative)
+    return used
+
+
 def check_data_folder(root: Path) -> list[str]:
     """Load every data file of ``root``; return the checked paths, or raise on the first problem.
 
@@ -71,8 +138,6 @@ def check_data_folder(root: Path) -> list[str]:
         raise DataDirError(f"data folder {root} is incomplete: it lacks {', '.join(missing)}")
     checked = []
     for entry in BUNDLED:
-        loader = LOADERS.get(entry.path)
-        if loader is not None:
-            loader(root / entry.path)
+        check_file(root, entry.path)
         checked.append(entry.path)
     return checked

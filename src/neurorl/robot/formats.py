@@ -168,6 +168,7 @@ def load_transition_counts(
     short_lines: Literal["last", "skip", "error"] = "last",
     duplicates: Literal["error", "sum"] = "error",
     integer_counts: bool = True,
+    require_exits: bool = True,
 ) -> TransitionCounts:
     """Read raw transition counts from a ``s0,a,s1, count`` CSV (no header).
 
@@ -185,13 +186,18 @@ def load_transition_counts(
             reference reader does); ``"error"`` always raises.
         duplicates: a repeated ``(s0, a, s1)`` key raises (``"error"``) or is summed.
         integer_counts: require whole-number counts.
+        require_exits: require every state that the file leads to (or, with ``n_states``,
+            every state) to have at least one outgoing count. A file cut short (at a line
+            boundary, or mid-line where the partial last line is skipped) leaves the states of
+            its missing lines without exits; the shipped file has exits for all 45 states.
 
     Returns:
         The counts ``(S, A, S)`` and the skipped line numbers.
 
     Raises:
         RobotDataError: a bad line (field count, non-number, negative or fractional count,
-            state or action out of range, duplicate key), naming file and line.
+            state or action out of range, duplicate key), naming file and line; or states
+            without exits, naming the file's last line (where a truncated file was cut).
     """
     p, text = _read_text(path)
     lines = [(k, t) for k, t in _numbered_lines(text) if t and not t.startswith("#")]
@@ -220,7 +226,40 @@ def load_transition_counts(
         raise RobotDataError(p, None, "no transition counts found")
     size = n_states if n_states is not None else 1 + max(max(e.s0, e.s1) for e in entries)
     counts, repeated = _accumulate(p, entries, size, n_actions, duplicates)
+    if require_exits:
+        _check_exits(p, counts, entries, lines, skipped, every_state=n_states is not None)
     return TransitionCounts(counts, p, tuple(skipped), repeated, len(entries))
+
+
+def _check_exits(
+    path: Path,
+    counts: FloatArray,
+    entries: list[_Entry],
+    lines: list[tuple[int, str]],
+    skipped: list[int],
+    *,
+    every_state: bool,
+) -> None:
+    exits = counts.sum(axis=(1, 2))
+    entered = counts.sum(axis=(0, 1))
+    stuck = [s for s in range(len(exits)) if exits[s] == 0 and (every_state or entered[s] > 0)]
+    if not stuck:
+        return
+    last_number, last_content = lines[-1]
+    shown = ", ".join(str(s) for s in stuck[:8]) + (", ..." if len(stuck) > 8 else "")
+    first_entry = next((e.line for e in entries if e.s1 == stuck[0]), None)
+    reached = f" (state {stuck[0]} is reached at line {first_entry})" if first_entry else ""
+    cut = (
+        f"it ends with the partial line {last_content!r}"
+        if skipped and skipped[-1] == last_number
+        else "it ends here"
+    )
+    raise RobotDataError(
+        path,
+        last_number,
+        f"{len(stuck)} state(s) have no outgoing count: {shown}{reached}; {cut}: "
+        "the file looks truncated (load with require_exits=False to accept states without exits)",
+    )
 
 
 def _accumulate(

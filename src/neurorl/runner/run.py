@@ -80,8 +80,12 @@ def run_experiment(
         make_figures: draw the experiment's figures at the end.
 
     Raises:
-        RunError: ``out`` holds another run, or some units failed (see ``failures.jsonl``).
+        RunError: an input data file is malformed (checked before anything is written or any
+            unit starts), ``out`` holds another run, or some units failed (see
+            ``failures.jsonl``).
+        RunInterrupted: SIGINT or SIGTERM stopped the run; the finished units are saved.
     """
+    _check_inputs(experiment)
     results = ResultsDir(out)
     config_record = {
         "experiment": experiment.name,
@@ -142,6 +146,23 @@ def run_experiment(
             executor.close()
         logging.getLogger("neurorl").removeHandler(handler)
         handler.close()
+
+
+def _check_inputs(experiment: Experiment) -> None:
+    """Check the data files the experiment reads, before its units are spread out.
+
+    Each unit reads the files itself; a malformed one would otherwise fail every unit, after
+    the work had started, with the error repeated N times.
+    """
+    from neurorl.data import DataDirError
+    from neurorl.robot.data_check import check_experiment_data
+
+    try:
+        check_experiment_data(experiment.name)
+    except (DataDirError, ValueError, FileNotFoundError) as exc:
+        raise RunError(
+            f"{experiment.name}: input data refused before any unit started: {exc}"
+        ) from exc
 
 
 def _prepare(results: ResultsDir, config_record: dict[str, Any], resume: bool) -> None:
