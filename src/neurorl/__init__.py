@@ -18,8 +18,9 @@ PyTorch until they are asked for. See the documentation page "Compose your own a
   ``DynaPlanning``, ``StopConfig``, ``build_stop``, ``SumDeltaBelow``, ``ActivationDecay``,
   ``BellmanResidualBelow``, ``UntilExhausted``, ``MaxPasses``, ``AnyOf``, ``Trigger``;
 * agents (:mod:`neurorl.agents`): ``TabularAgent``, ``QReplayAgent``, ``ModelBasedAgent``,
-  ``DynaQAgent`` and their configs, ``MFExpert``, ``MBExpert``, ``MetaController``,
-  ``EntropyAndCost``;
+  ``DynaQAgent`` and their configs, the parts of a composed agent (``ReplayAgent``,
+  ``QLearningUpdate``, ``ModelLearning``, ``SoftmaxPolicy``, ``EpsilonGreedyPolicy``),
+  ``MFExpert``, ``MBExpert``, ``MetaController``, ``EntropyAndCost``;
 * running (:mod:`neurorl.runner`): ``run_episode``, ``run_experiment``, ``ResultsDir``,
   ``Experiment``, ``Claim``, ``register``, ``get_experiment``;
 * offline deep RL (:mod:`neurorl.offline`, needs the ``deep`` extra): ``OfflineDataset``,
@@ -60,7 +61,8 @@ _PUBLIC: dict[str, str] = {
     ),
     **dict.fromkeys(
         ("TabularAgent", "TabularAgentConfig", "QReplayAgent", "QReplayConfig", "ModelBasedAgent",
-         "ModelBasedConfig", "DynaQAgent", "DynaQConfig"),
+         "ModelBasedConfig", "DynaQAgent", "DynaQConfig", "ReplayAgent", "QLearningUpdate",
+         "ModelLearning", "SoftmaxPolicy", "EpsilonGreedyPolicy"),
         "neurorl.agents",
     ),
     **dict.fromkeys(("MFExpert", "MFExpertConfig", "MBExpert", "MBExpertConfig"),
@@ -97,10 +99,15 @@ if TYPE_CHECKING:  # the same names, for type checkers and IDEs
     from neurorl.agents import (
         DynaQAgent,
         DynaQConfig,
+        EpsilonGreedyPolicy,
         ModelBasedAgent,
         ModelBasedConfig,
+        ModelLearning,
+        QLearningUpdate,
         QReplayAgent,
         QReplayConfig,
+        ReplayAgent,
+        SoftmaxPolicy,
         TabularAgent,
         TabularAgentConfig,
     )

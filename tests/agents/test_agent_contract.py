@@ -34,18 +34,22 @@ from neurorl.agents import (
     Agent,
     DynaQAgent,
     DynaQConfig,
+    EpsilonGreedyPolicy,
     ModelBasedAgent,
     ModelBasedConfig,
     Planner,
+    QLearningUpdate,
     QReplayAgent,
     QReplayConfig,
+    ReplayAgent,
     TabularAgent,
     TabularAgentConfig,
 )
 from neurorl.agents.experts import MBExpert, MBExpertConfig, MFExpert, MFExpertConfig
 from neurorl.agents.meta_controller import EntropyAndCost, MetaController
+from neurorl.core.types import ValueTable
 from neurorl.envs import TabularMDP
-from neurorl.replay import StopConfig, Trigger
+from neurorl.replay import BackwardReplay, EpisodicMemory, StopConfig, Trigger, build_stop
 
 N_STATES, N_ACTIONS = 5, 3
 LEFT, RIGHT, STAY = 0, 1, 2
@@ -82,7 +86,7 @@ REPLAY_KEYS = {
     "train/online_updates",
     "train/steps",
 }
-"""The metrics of every replay agent (neurorl.agents.replay_agents, 'Cost')."""
+"""The metrics of every replay agent (neurorl.agents, 'Cost')."""
 PLAN_KEYS = {"plan/backups", "plan/passes", "plan/seconds"}
 """What ``Planner.plan`` returns (neurorl.agents.Planner)."""
 
@@ -134,6 +138,22 @@ def _model_based(config: ModelBasedConfig) -> Callable[[TabularMDP, int], Any]:
     )
 
 
+def _composed(env: TabularMDP, seed: int) -> ReplayAgent:
+    """A ReplayAgent assembled from its parts: epsilon-greedy, backward replay, a budget."""
+    memory = EpisodicMemory(15, env.n_states, env.n_actions)
+    return ReplayAgent(
+        values=ValueTable(np.zeros((env.n_states, env.n_actions)), env.allowed_actions),
+        learner=QLearningUpdate(alpha=0.3, gamma=0.9),
+        strategy=BackwardReplay(memory, alpha=0.3, gamma=0.9),
+        stop=lambda: build_stop(StopConfig("sum_delta", 0.001, max_passes=20)),
+        trigger=Trigger("end_of_trial"),
+        policy=EpsilonGreedyPolicy(0.3),
+        rng=_rng(seed),
+        budget=40,
+        memory=memory,
+    )
+
+
 def _meta(env: TabularMDP, seed: int) -> MetaController:
     experts = [
         MBExpert(env.n_states, env.n_actions, MBExpertConfig(budget=30), _rng(seed + 1)),
@@ -149,7 +169,7 @@ def _check_tabular(agent: Any, metrics: dict[str, float], lengths: list[int]) ->
 def _check_replay(agent: Any, metrics: dict[str, float], lengths: list[int]) -> None:
     # one online update per transition of the last episode (E3's MB expert has none)
     assert metrics["train/steps"] == lengths[-1]
-    online = lengths[-1] if getattr(agent.config, "online_backup", True) else 0
+    online = lengths[-1] if getattr(getattr(agent, "config", None), "online_backup", True) else 0
     assert metrics["train/online_updates"] == online
     assert metrics["replay/backups"] == sum(c.backups for c in agent.phase_costs)
     assert metrics["replay/phases"] == len(agent.phase_costs)
@@ -193,6 +213,8 @@ CASES = [
          frozenset(REPLAY_KEYS), lambda a: a.q, check=_check_replay, planner=True),
     Case("model-based-value-iteration", _model_based(VI), frozenset(REPLAY_KEYS), lambda a: a.q,
          check=_check_replay, planner=True),
+    Case("replay-agent-composed", _composed, frozenset(REPLAY_KEYS), lambda a: a.q,
+         check=_check_replay, planner=True),
     Case("dyna-q",
          lambda env, seed: DynaQAgent(env.n_states, env.n_actions, DynaQConfig(planning_steps=5),
                                       _rng(seed), env.allowed_actions),
@@ -201,11 +223,11 @@ CASES = [
          lambda env, seed: MFExpert(env.n_states, env.n_actions, MFExpertConfig(replay=True),
                                     _rng(seed)),
          frozenset({"plan/backups"}), lambda a: a.q_values, masks=False, per_episode=False,
-         check=_check_expert),
+         check=_check_expert, planner=True),
     Case("mb-expert",
          lambda env, seed: MBExpert(env.n_states, env.n_actions, MBExpertConfig(), _rng(seed)),
          frozenset({"plan/backups"}), lambda a: a.q_values, masks=False, per_episode=False,
-         check=_check_expert),
+         check=_check_expert, planner=True),
     Case("meta-controller", _meta,
          frozenset({"mb/backups", "mb/decisions", "mf/backups", "mf/decisions"}),
          lambda a: np.stack([e.q_values for e in a.experts]), masks=False, per_episode=False,
@@ -295,13 +317,9 @@ PLANNER_SHAPED = [c for c in CASES if isinstance(c.build(c.env, 0), Planner)]
 
 
 @pytest.mark.parametrize("case", PLANNER_SHAPED, ids=_ids(PLANNER_SHAPED))
-def test_what_passes_for_a_planner_plans_within_a_budget(
-    case: Case, request: pytest.FixtureRequest
-) -> None:
-    if not case.planner:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=(
-            "src: the experts' plan(state) -> int (the Expert protocol) makes isinstance(x, "
-            "Planner) true, but Planner.plan(budget) returns the phase's cost as metrics")))  # fmt: skip
+def test_what_passes_for_a_planner_plans_within_a_budget(case: Case) -> None:
+    # one plan protocol: every agent whose plan() looks like Planner's is declared a planner
+    assert case.planner, f"{case.id} passes isinstance(x, Planner) but is not declared one"
     agent, _ = run(case, seed=0)
     cost = agent.plan(budget=2)
     assert set(cost) == PLAN_KEYS and all(type(v) is float for v in cost.values())
@@ -325,27 +343,8 @@ def test_same_seed_same_run_and_different_seed_different_run(case: Case) -> None
 
 # --- bad arguments ------------------------------------------------------------------------------
 
-_WRAPS = "a negative state silently indexes the last row (numpy/list wrap-around)"
-KNOWN_GAPS = {
-    ("begin_episode", "TabularAgent"): f"IndexError for n_states; {_WRAPS}",
-    ("begin_episode", "QReplayAgent"): f"IndexError for n_states; {_WRAPS}",
-    ("begin_episode", "ModelBasedAgent"): f"IndexError for n_states; {_WRAPS}",
-    ("begin_episode", "DynaQAgent"): f"IndexError for n_states; {_WRAPS}",
-    ("begin_episode", "MFExpert"): f"IndexError for n_states; {_WRAPS}",
-    ("begin_episode", "MBExpert"): f"IndexError for n_states; {_WRAPS}",
-    ("begin_episode", "MetaController"): f"IndexError for n_states; {_WRAPS}",
-    ("step", "TabularAgent"): f"IndexError for n_states; {_WRAPS}",
-    ("step", "MFExpert"): f"IndexError for n_states; {_WRAPS}",
-    ("step", "MBExpert"): f"IndexError for n_states; {_WRAPS}",
-    ("step", "MetaController"): f"IndexError for n_states; {_WRAPS}",
-    ("end_episode", "TabularAgent"): f"IndexError for n_states; {_WRAPS}",
-    ("end_episode", "MFExpert"): f"IndexError for n_states; {_WRAPS}",
-    ("end_episode", "MBExpert"): f"IndexError for n_states; {_WRAPS}",
-    ("end_episode", "MetaController"): f"IndexError for n_states; {_WRAPS}",
-    ("learn", "MFExpert"): "IndexError for n_actions; action -1 updates the last action",
-    ("learn", "MBExpert"): "IndexError for n_actions; action -1 is stored as the last action",
-    ("plan", "QReplayAgent-none"): "replay='none' returns a zero cost for budget=-1 unchecked",
-}
+KNOWN_GAPS: dict[tuple[str, str], str] = {}
+"""(call, class) -> what the code does instead; empty since every agent checks its inputs."""
 
 
 def _gap(request: pytest.FixtureRequest, call: str, owner: str) -> None:
@@ -394,6 +393,8 @@ def test_a_transition_outside_the_action_space_raises(
 
 IMPOSSIBLE = [
     # (id, constructor, the name the message must contain)
+    # TabularAgentConfig(alpha=0) is allowed on purpose: a frozen table evaluates a learned
+    # policy greedily (test_tabular_agents.py); the replay agents need alpha > 0.
     ("tabular-alpha-above-1", lambda: TabularAgentConfig(alpha=1.5), "alpha"),
     ("tabular-alpha-negative", lambda: TabularAgentConfig(alpha=-0.1), "alpha"),
     ("tabular-gamma-above-1", lambda: TabularAgentConfig(gamma=1.5), "gamma"),
@@ -420,13 +421,7 @@ IMPOSSIBLE = [
     ("meta-controller-no-expert", lambda: MetaController([], EntropyAndCost(), 5, 3, _rng(0)),
      "expert"),
     ("meta-controller-cost", lambda: _meta_with(cost="seconds"), "cost"),
-    ("tabular-alpha-zero", lambda: TabularAgentConfig(alpha=0.0), "alpha"),
 ]  # fmt: skip
-ALPHA_ZERO = pytest.mark.xfail(
-    strict=True,
-    reason="src: TabularAgentConfig accepts alpha = 0 "
-    "(checks [0, 1]); the replay agents and the experts require (0, 1]",
-)
 
 
 def _meta_with(**kwargs: Any) -> MetaController:
@@ -436,8 +431,7 @@ def _meta_with(**kwargs: Any) -> MetaController:
 
 @pytest.mark.parametrize(
     ("make", "name"),
-    [pytest.param(make, name, id=id_, marks=[ALPHA_ZERO] if id_ == "tabular-alpha-zero" else [])
-     for id_, make, name in IMPOSSIBLE],
+    [pytest.param(make, name, id=id_) for id_, make, name in IMPOSSIBLE],
 )  # fmt: skip
 def test_impossible_parameters_raise_a_value_error_naming_them(make: Any, name: str) -> None:
     with pytest.raises(ValueError, match=re.escape(name)):
@@ -449,8 +443,6 @@ PLANNERS = [c for c in CASES if c.planner]
 
 @pytest.mark.parametrize("case", PLANNERS, ids=_ids(PLANNERS))
 def test_a_negative_planning_budget_raises(case: Case, request: pytest.FixtureRequest) -> None:
-    if case.id == "q-replay-none":
-        _gap(request, "plan", "QReplayAgent-none")
     agent, _ = run(case, seed=0, episodes=1)
     with pytest.raises(ValueError, match="budget"):
         agent.plan(budget=-1)

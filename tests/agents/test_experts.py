@@ -46,9 +46,9 @@ def _drive(
             if not skip:
                 expert.learn(s, a, r, s_next)
         if mb is not None:
-            mb_counts.append(mb.plan(s_next))
+            mb_counts.append(mb.plan()["plan/backups"])
         if mf is not None:
-            mf_counts.append(mf.plan(s_next))
+            mf_counts.append(mf.plan()["plan/backups"])
         skip = r > 0
         s = 0 if r > 0 else s_next
     return mb_counts, mf_counts
@@ -66,7 +66,7 @@ def test_mf_learn_is_eq1_and_fills_a_fifo_buffer() -> None:
     np.testing.assert_array_equal(mf.buffer, [[1, 0, 0.0, 0], [2, 1, 0.0, 1]])
     mf.reward_received(2)
     np.testing.assert_array_equal(mf.q_values[2], [0.0, 0.0])
-    assert mf.plan(0) == 0  # replay disabled
+    assert mf.plan()["plan/backups"] == 0  # replay disabled
 
 
 def test_mf_replay_stops_by_the_activation_criterion_hand_case() -> None:
@@ -125,16 +125,16 @@ def test_mb_value_iteration_reaches_the_eq7_criterion_on_a_known_mdp() -> None:
     _teach_chain(mb)
     assert mb.known_goal.tolist() == [False, False, True]
     assert mb.residual() > 0.01
-    backups = mb.plan(0)
+    backups = mb.plan()["plan/backups"]
     assert backups > 0
     assert mb.residual() < 0.01
     # With a tiny threshold the Q-table is the analytic fixed point (gamma = 0.95).
     precise = MBExpert(3, 2, MBExpertConfig(epsilon=1e-12), np.random.default_rng(0))
     _teach_chain(precise)
-    precise.plan(0)
+    precise.plan()
     expected = [[0.95**2, 0.95], [0.95, 1.0], [0.0, 0.0]]
     np.testing.assert_allclose(precise.q_values, expected, atol=1e-10)
-    assert precise.plan(0) == 0  # converged: nothing left to do
+    assert precise.plan()["plan/backups"] == 0  # converged: nothing left to do
 
 
 def test_mb_budget_is_never_exceeded_and_binds() -> None:
@@ -220,7 +220,7 @@ def test_mb_fixed_point_equals_neurorl_value_iteration() -> None:
     mb = MBExpert(6, 2, MBExpertConfig(epsilon=1e-11), np.random.default_rng(13))
     _drive(mb, None, transition, 600, goal=5, seed=14)
     assert mb.known_pair[:5].all()  # every pair of the non-goal states was learned
-    mb.plan(0)
+    mb.plan()
     reward = mb.transition[:, :, mb.known_goal] @ mb.goal_value[mb.known_goal]
     expected, _ = value_iteration(mb.transition, reward, 0.95, tol=1e-13, terminal=mb.known_goal)
     np.testing.assert_allclose(mb.q_values[:5], expected[:5], atol=1e-9)

@@ -127,9 +127,9 @@ class MockExpert:
     def reward_received(self, state: int) -> None:
         self.log.append((self.name, "reward", state))
 
-    def plan(self, state: int) -> int:
-        self.log.append((self.name, "plan", state))
-        return self.plan_cost
+    def plan(self, budget: int | None = None) -> dict[str, float]:
+        self.log.append((self.name, "plan", budget))
+        return {"plan/backups": float(self.plan_cost), "plan/passes": 0.0, "plan/seconds": 0.0}
 
     def action_probabilities(self, state: int) -> np.ndarray:
         self.log.append((self.name, "decide", state))
@@ -170,13 +170,13 @@ def test_lifecycle_exact_sequence_of_transitions() -> None:
 def test_first_visit_everyone_plans_then_only_the_winner() -> None:
     mc, log = _mocks(winner=1)
     mc.begin_episode(0, {})
-    assert [e for e in log if e[1] == "plan"] == [("mb", "plan", 0), ("mf", "plan", 0)]
+    assert [e for e in log if e[1] == "plan"] == [("mb", "plan", None), ("mf", "plan", None)]
     # Both costs filtered on the first visit: 0.5 * (9 + 1) and 0.5 * (0 + 1).
     np.testing.assert_allclose(mc.filtered_costs[:, 0], [5.0, 0.5])
     assert mc.last_cost == pytest.approx(11.0)
     log.clear()
     mc.step(0.0, 0, {})  # second visit of state 0: only MF plans
-    assert [e for e in log if e[1] == "plan"] == [("mf", "plan", 0)]
+    assert [e for e in log if e[1] == "plan"] == [("mf", "plan", None)]
     np.testing.assert_allclose(mc.filtered_costs[:, 0], [5.0, 0.75])  # MB's cost unchanged
     assert mc.last_cost == pytest.approx(1.0)
     # Both decision distributions are filtered every step.

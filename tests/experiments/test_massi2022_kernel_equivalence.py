@@ -1,21 +1,17 @@
 """The compiled kernel of experiments 1 and 2 against the replay layer's readable agents.
 
 :func:`neurorl.experiments.massi2022_common.simulate` runs the four agents of Massi et al.
-(2022) in one numba function; :mod:`neurorl.agents.replay_agents` builds the same agents from
+(2022) in one numba function; :mod:`neurorl.agents` builds the same agents from
 the replay layer (:mod:`neurorl.replay`). Here every agent of both experiments, under the paper
 and the reference presets and the options the configs offer, runs through both code paths on
 the same seed, and every trial must agree: the visited states, the number of replay updates and
 the Q table after the trial.
 
-Three conventions differ between the two code paths without changing what the agents do; the
-driver below bridges them and changes no rule of either side:
+Both paths apply the same rules (:mod:`neurorl.rules.scalar`: the Q-learning increment, the
+Eq. 4 term, the softmax and inverse-CDF draws, the Fisher-Yates shuffle) and draw every random
+number with ``rng.random()``, in the same order. Two conventions differ between them without
+changing what the agents do; the driver below bridges them and changes no rule of either side:
 
-* *Where a permutation comes from.* The kernel shuffles with its own Fisher-Yates loop, one
-  ``rng.random()`` per position, over a buffer kept newest first (and, with
-  ``reshuffle_each_pass``, shuffles the previous pass's order again); the replay layer asks its
-  generator for ``rng.permutation(n)`` of a buffer kept oldest first. :class:`KernelDraws` wraps
-  the generator and answers ``permutation`` with a Fisher-Yates permutation written out here,
-  independently of the kernel, mapped onto the replay layer's order.
 * *The order of the predecessor candidates* of a state: the kernel scans them action-major
   (``for a: for s:``), the replay layer lists them as first seen. The order decides ties in the
   queue and, with shuffled predecessors, which candidate a permutation puts where; the driver
@@ -25,13 +21,8 @@ driver below bridges them and changes no rule of either side:
   forbids; the replay layer's value table takes the max over the allowed actions. The
   model-based agent therefore tracks every action and samples its decisions over the task's.
 
-Tolerance: the MF agents are bit-identical. The model-based backup (Eq. 4) is summed in another
-order (kernel ``sum p * (r + gamma * V)``, replay layer ``R + gamma * sum p * V``), so its tables
-agree to :data:`ATOL`. In the stochastic maze that rounding can also reorder two priorities that
-are equal in exact arithmetic (e.g. 0.00729000000000013 against 0.007290000000000019), after
-which the two runs part; it happens for about half of the seeds within 8 trials, so the
-stochastic cases use seeds checked to be free of such a near tie (their runs then agree to
-``ATOL`` on every trial).
+Tolerance: none. Every agent, model-based included, gives bit-identical Q tables on every
+trial (the Eq. 4 backup is summed term by term in the same successor order on both paths).
 """
 
 from __future__ import annotations
@@ -42,7 +33,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from neurorl.agents.replay_agents import (
+from neurorl.agents import (
     ModelBasedAgent,
     ModelBasedConfig,
     QReplayAgent,
@@ -55,8 +46,8 @@ from neurorl.experiments.massi2022_common import AGENTS, AgentParameters, Task, 
 from neurorl.replay import StopConfig, Trigger
 from neurorl.rules.scalar import shuffle_in_place
 
-ATOL = 1e-12
-"""Tolerance on Q of the model-based agent (summation order of Eq. 4); the MF agents: exact."""
+ATOL = 0.0
+"""Tolerance on Q of the model-based agent: none (both paths sum Eq. 4 term by term)."""
 
 MB = "mb-prioritized-sweeping"
 
@@ -65,38 +56,22 @@ MB = "mb-prioritized-sweeping"
 
 
 class KernelDraws:
-    """A generator whose ``permutation(n)`` is the kernel's Fisher-Yates, mapped to the caller.
+    """The kernel's generator, checked to be asked only for ``random()``.
 
-    Args:
-        seed: seed of the underlying ``numpy`` generator (the kernel's seed).
-        mode: ``"oldest_first"``: the caller permutes a buffer the kernel keeps newest first
-            (the latest-N buffer of shuffled replay); ``"same_order"``: both sides keep the list
-            in the same order (the reference buffer of X14, the predecessor candidates).
-        compose: the kernel shuffles the previous pass's order again within a replay phase
-            (``reshuffle_each_pass``); :meth:`new_phase` marks where a phase may start.
+    Both code paths draw every random number with ``rng.random()``: the softmax decision, the
+    environment's step, the Fisher-Yates shuffle of :func:`neurorl.rules.scalar.shuffle_in_place`
+    (shuffled replay, shuffled predecessors). Any other request (``permutation``, ``integers``)
+    would consume the stream differently and fails here at once.
     """
 
-    def __init__(self, seed: int, mode: str = "same_order", compose: bool = False) -> None:
+    def __init__(self, seed: int) -> None:
         self.generator = np.random.default_rng(seed)
-        self.mode, self.compose = mode, compose
-        self._order: np.ndarray | None = None
 
     def random(self) -> float:
         return float(self.generator.random())
 
-    def new_phase(self) -> None:
-        self._order = None
-
-    def permutation(self, n: int) -> np.ndarray:
-        order = self._order if self.compose and self._order is not None else np.arange(n)
-        for i in range(n - 1, 0, -1):  # Fisher-Yates, one uniform draw per position
-            j = int(self.random() * (i + 1))
-            order[i], order[j] = order[j], order[i]
-        self._order = order
-        return n - 1 - order if self.mode == "oldest_first" else order.copy()
-
     def __getattr__(self, name: str) -> Any:
-        raise AttributeError(f"the kernel draws only random() and permutations, not {name}()")
+        raise AttributeError(f"the kernel draws only random(), not {name}()")
 
 
 def _trigger(task: Task) -> Trigger:
@@ -222,7 +197,6 @@ def drive(agent: Any, name: str, task: Task, params: AgentParameters, rng: Kerne
     for trial in range(task.n_trials):
         s = task.start_state
         path = [s]
-        rng.new_phase()
         a = agent.begin_episode(s, {})
         while True:
             clock = step if task.phase_by_step else trial
@@ -231,7 +205,6 @@ def drive(agent: Any, name: str, task: Task, params: AgentParameters, rng: Kerne
             r = float(task.rewards[phase, s, a, s_next])
             step += 1
             path.append(s_next)
-            rng.new_phase()
             if s_next == task.trial_end_states[phase]:
                 agent.end_episode(r, s_next, False)  # both references bootstrap from the goal
                 break
@@ -249,9 +222,7 @@ def drive(agent: Any, name: str, task: Task, params: AgentParameters, rng: Kerne
 
 def assert_same_runs(name: str, task: Task, params: AgentParameters, seed: int) -> None:
     """Both code paths on one seed agree on every trial (paths, replay updates, Q after it)."""
-    latest_buffer = name == "mf-shuffled" and not params.shuffle_reference
-    draws = KernelDraws(seed, "oldest_first" if latest_buffer else "same_order",
-                        compose=params.reshuffle_each_pass)  # fmt: skip
+    draws = KernelDraws(seed)
     theirs = drive(replay_layer_agent(name, params, task, draws), name, task, params, draws)
     n = len(theirs.paths)
     mine = simulate(task, name, params, np.random.default_rng(seed), tuple(range(n)))
@@ -295,7 +266,8 @@ def _e2(config: circular.CircularConfig, world: str) -> tuple[Task, AgentParamet
     return circular.build_task(config, world), circular.agent_parameters(config)
 
 
-# (id, agent, experiment builder, seed). Seeds of the stochastic MB cases: free of near ties;
+# (id, agent, experiment builder, seed). Any seed agrees bit for bit (seeds 0-11 of the stochastic
+# MB cases were checked when the two paths came to share rules.scalar);
 # E1 reference: seed 1, under which every agent is rewarded within its four laps.
 CASES: list[tuple[str, str, Any, int]] = []
 for _agent in AGENTS:
@@ -391,12 +363,10 @@ def _compiled_shuffle() -> Any:
     return compiled
 
 
-def test_kernel_shuffle_is_the_fisher_yates_of_the_driver() -> None:
+def test_the_shared_shuffle_is_fisher_yates_compiled_or_not() -> None:
     # u = 0.637, 0.270, 0.041, 0.017, 0.813, 0.913, 0.607 (seed 0): j = int(u * (i + 1)) for
     # i = 7..1 swaps 7<->5, 6<->1, 5<->0, 4<->0, 3<->3, 2<->2, 1<->1
     expected = [4, 6, 2, 3, 7, 0, 1, 5]
-    driver = KernelDraws(0).permutation(8)
-    assert driver.tolist() == expected
     for shuffle in (shuffle_in_place, _compiled_shuffle()):
         order = np.arange(8)
         shuffle(order, 8, np.random.default_rng(0))
@@ -405,21 +375,6 @@ def test_kernel_shuffle_is_the_fisher_yates_of_the_driver() -> None:
         order = np.arange(8)
         shuffle(order, 3, np.random.default_rng(0))
         assert order.tolist() == [2, 0, 1, 3, 4, 5, 6, 7]
-
-
-def test_driver_maps_the_newest_first_buffer_and_composes_passes() -> None:
-    newest_first = [9, 8, 7, 6, 5]  # the kernel's buffer
-    oldest_first = newest_first[::-1]  # the replay layer's
-    kernel_order = KernelDraws(3).permutation(5)
-    layer_order = KernelDraws(3, "oldest_first").permutation(5)
-    assert [oldest_first[i] for i in layer_order] == [newest_first[i] for i in kernel_order]
-    composing = KernelDraws(3, compose=True)
-    first, second = composing.permutation(5).tolist(), composing.permutation(5).tolist()
-    plain = KernelDraws(3)
-    sigma_1, sigma_2 = plain.permutation(5).tolist(), plain.permutation(5).tolist()
-    assert first == sigma_1 and second == [sigma_1[k] for k in sigma_2]
-    composing.new_phase()
-    assert composing.permutation(5).tolist() == plain.permutation(5).tolist()
 
 
 def test_simulate_runs_the_compiled_kernel_or_its_python_source(monkeypatch: Any) -> None:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from neurorl.agents import Agent, Planner
-from neurorl.agents.replay_agents import (
+from neurorl.agents import (
     DynaQAgent,
     DynaQConfig,
     ModelBasedAgent,
@@ -246,13 +246,14 @@ def test_configs_are_frozen_and_serialisable():
 
 # Golden regression values (STYLE.md tier 5): seed 42, 10 episodes of open_maze_3x3, 200-step cap.
 # They pin the exact behaviour (decisions, replay order, stop points). Regenerate only
-# deliberately, saying why in the commit message.
+# deliberately, saying why in the commit message. (Regenerated for shuffled and value_iteration
+# when their permutations became rules.scalar.shuffle_in_place, the kernel's Fisher-Yates.)
 GOLDEN = {
     "none": (3.0129592123393527, 0, [44, 19, 8, 8, 15, 26, 7, 15, 6, 10]),
     "backward": (25.268232928607464, 4412, [44, 18, 12, 20, 13, 31, 72, 39, 4, 24]),
-    "shuffled": (26.23483809191559, 5796, [44, 14, 6, 34, 29, 20, 28, 32, 6, 88]),
+    "shuffled": (25.264298568543417, 4496, [44, 6, 5, 10, 14, 42, 39, 22, 41, 14]),
     "sweeping": (25.268258079999995, 50, [44, 30, 20, 13, 31, 72, 39, 4, 24, 15]),
-    "value_iteration": (25.268258079999995, 85, [44, 11, 31, 37, 59, 4, 24, 15, 40, 66]),
+    "value_iteration": (25.268258079999995, 86, [44, 22, 37, 49, 4, 24, 15, 40, 66, 15]),
     "dyna": (13.485082049057972, 1030, [28, 15, 10, 6, 8, 11, 8, 6, 5, 6]),
     "uniform": (26.404801542050848, 3500, [44, 13, 36, 34, 35, 22, 23, 4, 16, 12]),
     "prioritized": (5.862634533865666, 182, [44, 15, 5, 4, 5, 8, 7, 5, 8, 4]),

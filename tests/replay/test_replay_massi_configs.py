@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from neurorl.agents.replay_agents import (
+from neurorl.agents import (
     ModelBasedAgent,
     ModelBasedConfig,
     QReplayAgent,

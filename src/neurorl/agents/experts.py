@@ -1,8 +1,10 @@
 r"""The model-free and model-based experts of Massi et al. (2022) §4.1 (after Dromnelle et al. 2020b).
 
 Both experts learn from every executed transition, whoever chose the action, and each can
-*plan* (its "inference" phase) when a meta-controller allows it. Planning returns the number of
-backups it made, which is its deterministic cost.
+*plan* (its "inference" phase) when a meta-controller allows it. :meth:`~MFExpert.plan` is the
+:class:`~neurorl.core.protocols.Planner` protocol that every planning agent of the library
+implements: one phase within a budget, its cost returned as metrics (``plan/backups``, the
+deterministic cost that the meta-controller charges).
 
 - :class:`MFExpert`: Q-learning (Eq. 1) and *shuffled replay* (MemR) of the last
   :math:`R_{tw}` real transitions, stopped by the activation-decay criterion (Eqs. 9-11) or a
@@ -25,6 +27,7 @@ the reference code's); the MB window is the exact last-30-outcomes window (X30,
 
 from __future__ import annotations
 
+import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -33,15 +36,16 @@ from typing import Any, Literal, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from neurorl.core.types import check_state
 from neurorl.rules.arbitration import activation_decay
-from neurorl.rules.selection import sample_categorical, softmax_probabilities
+from neurorl.rules.scalar import q_learning_increment, shuffle_in_place, softmax_sample
+from neurorl.rules.selection import softmax_probabilities
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 try:  # numba is optional: the experts fall back on the interpreted reference loops.
     import numba
-    import numba.extending
 
     HAVE_NUMBA = True
 except ImportError:  # pragma: no cover - depends on the environment
@@ -49,6 +53,12 @@ except ImportError:  # pragma: no cover - depends on the environment
 
 UNLIMITED_CAP = 10_000_000
 """Safety cap on the backups of one planning phase when no budget is set (never reached here)."""
+
+
+def _combined_budget(budget: int | None, configured: int | None) -> int:
+    """The tighter of the caller's and the config's budget (the safety cap when neither)."""
+    limits = [b for b in (budget, configured) if b is not None]
+    return min(limits, default=UNLIMITED_CAP)
 
 
 class Expert(Protocol):
@@ -65,8 +75,8 @@ class Expert(Protocol):
         """The agent just got a reward on entering ``state`` (the goal)."""
         ...
 
-    def plan(self, state: int) -> int:
-        """Run the inference phase in ``state``; return the number of backups made."""
+    def plan(self, budget: int | None = None) -> dict[str, float]:
+        """Run the inference phase (the :class:`~neurorl.core.protocols.Planner` protocol)."""
         ...
 
     def action_probabilities(self, state: int) -> FloatArray:
@@ -76,22 +86,6 @@ class Expert(Protocol):
 
 # --------------------------------------------------------------------------------------------
 # Planning loops (reference Python; compiled with numba when available)
-
-
-def _jitable(function: Callable[..., Any]) -> Callable[..., Any]:
-    """Make a helper callable from both interpreted and numba-compiled code."""
-    if HAVE_NUMBA:
-        registered: Callable[..., Any] = numba.extending.register_jitable(function)
-        return registered
-    return function
-
-
-@_jitable
-def _shuffle_in_place(order: IntArray, rng: np.random.Generator) -> None:
-    """Fisher-Yates shuffle drawing only ``rng.random()`` (identical in Python and numba)."""
-    for i in range(order.shape[0] - 1, 0, -1):
-        j = min(int(rng.random() * (i + 1)), i)
-        order[i], order[j] = order[j], order[i]
 
 
 def mf_replay(
@@ -147,7 +141,7 @@ def mf_replay(
             row = min(int(rng.random() * n_stored), n_stored - 1)
         else:
             if position == n_stored:
-                _shuffle_in_place(order, rng)
+                shuffle_in_place(order, n_stored, rng)
                 position = 0
             row = order[position]
             position += 1
@@ -158,7 +152,7 @@ def mf_replay(
             int(buffer[row, 3]),
         )
         old = q[s, a]
-        q[s, a] = old + alpha * (r + gamma * np.max(q[s_next]) - old)
+        q[s, a] = old + q_learning_increment(old, r, gamma, np.max(q[s_next]), False, alpha)
         pair = s * n_actions + a
         delta[pair] = abs(q[s, a] - old)
         if activation[pair] == 0.0:
@@ -258,7 +252,7 @@ def mb_value_iteration(
     while count < budget:
         if count % n_pairs == 0:
             total = np.sum(np.abs(delta))
-            _shuffle_in_place(order, rng)
+            shuffle_in_place(order, n_pairs, rng)
         if total < epsilon:
             break
         k = order[count % n_pairs]
@@ -411,26 +405,67 @@ class _StandaloneAgent:
         """Softmax of ``beta * Q(s, ·)`` (Eq. 2)."""
         return softmax_probabilities(self.q_values[state], self.config.beta)
 
+    def plan(self, budget: int | None = None) -> dict[str, float]:
+        """One inference phase within ``min(budget, the config's budget)`` backups (Planner).
+
+        Returns ``plan/backups`` (the phase's deterministic cost), ``plan/passes`` (completed
+        sweeps of the replay buffer or of the model's known pairs) and ``plan/seconds``.
+        """
+        if budget is not None and budget < 0:
+            raise ValueError(
+                f"{type(self).__name__}.plan: budget must be >= 0 or None, got {budget}"
+            )
+        start = time.perf_counter()
+        backups, sweep = self._infer(_combined_budget(budget, self._config_budget()))
+        return {
+            "plan/backups": float(backups),
+            "plan/passes": float(backups // sweep) if sweep else 0.0,
+            "plan/seconds": time.perf_counter() - start,
+        }
+
+    def _config_budget(self) -> int | None:
+        raise NotImplementedError
+
+    def _infer(self, budget: int) -> tuple[int, int]:
+        """Run the phase; return ``(backups, backups per sweep)``."""
+        raise NotImplementedError
+
     def _act(self, state: int) -> int:
-        self._backups += self.plan(state)  # type: ignore[attr-defined]
-        probs = self.action_probabilities(state)
-        action = int(sample_categorical(probs, self.rng))
+        self._backups += int(self.plan()["plan/backups"])
+        row = self.q_values[state]
+        action = softmax_sample(
+            row, np.ones(row.shape[0], dtype=bool), self.config.beta, self.rng.random()
+        )
         self._previous = (state, action)
         return action
 
+    def _check_state(self, state: int, where: str) -> int:
+        return check_state(state, self.q_values.shape[0], f"{type(self).__name__}.{where}")
+
+    def _check_transition(self, state: int, action: int, next_state: int) -> None:
+        n_states, n_actions = self.q_values.shape
+        if 0 <= state < n_states and 0 <= next_state < n_states and 0 <= action < n_actions:
+            return  # the hot path: three comparisons
+        raise ValueError(
+            f"{type(self).__name__}.learn: transition ({state}, {action}, {next_state}) lies "
+            f"outside {n_states} states x {n_actions} actions"
+        )
+
     def begin_episode(self, observation: int, info: dict[str, Any]) -> int:
         """Plan in the first state and draw an action."""
-        return self._act(int(observation))
+        return self._act(self._check_state(observation, "begin_episode"))
 
     def step(self, reward: float, observation: int, info: dict[str, Any]) -> int:
         """Learn from the last transition, plan, and draw the next action."""
-        self.end_episode(reward, observation, terminated=False)
-        return self._act(int(observation))
+        s = self._check_state(observation, "step")
+        self.end_episode(reward, s, terminated=False)
+        return self._act(s)
 
     def end_episode(self, reward: float, observation: int, terminated: bool) -> None:
         """Learn from the last transition; a terminal or rewarded state gets ``Q = 0`` first."""
+        observation = self._check_state(observation, "end_episode")
         if terminated or reward > 0:
-            self.reward_received(int(observation))
+            self.reward_received(observation)
         if self._previous is not None:
             s, a = self._previous
             self.learn(s, a, reward, int(observation))  # type: ignore[attr-defined]
@@ -471,20 +506,25 @@ class MFExpert(_StandaloneAgent):
 
     def learn(self, state: int, action: int, reward: float, next_state: int) -> None:
         r"""Eq. 1, :math:`Q(s,a) \mathrel{+}= \alpha[r + \gamma\max_k Q(s',k) - Q(s,a)]`, then store."""
-        q = self.q_values
-        target = reward + self.config.gamma * q[next_state].max()
-        q[state, action] += self.config.alpha * (target - q[state, action])
+        self._check_transition(state, action, next_state)
+        q, cfg = self.q_values, self.config
+        v_next = q[next_state].max()
+        q[state, action] += q_learning_increment(
+            q[state, action], reward, cfg.gamma, v_next, False, cfg.alpha
+        )
         self._buffer[self._next_row] = (state, action, reward, next_state)
         self._next_row = (self._next_row + 1) % self.config.buffer_size
         self._n_stored = min(self._n_stored + 1, self.config.buffer_size)
 
-    def plan(self, state: int) -> int:
-        """Replay (MemR) if enabled; return the number of replayed updates."""
+    def _config_budget(self) -> int | None:
+        return self.config.replay_budget
+
+    def _infer(self, budget: int) -> tuple[int, int]:
+        """Replay (MemR) if enabled; a sweep is ``R_tw`` (or fewer stored) replays."""
         cfg = self.config
         if not cfg.replay:
-            return 0
-        budget = UNLIMITED_CAP if cfg.replay_budget is None else cfg.replay_budget
-        return int(
+            return 0, self._n_stored
+        backups = int(
             self._replay(
                 self.q_values,
                 self._buffer,
@@ -499,6 +539,7 @@ class MFExpert(_StandaloneAgent):
                 self.rng,
             )
         )
+        return backups, self._n_stored
 
 
 class MBExpert(_StandaloneAgent):
@@ -531,6 +572,7 @@ class MBExpert(_StandaloneAgent):
         model and it becomes absorbing. ``r_g`` is overwritten at every entry into ``g``, so
         an old goal's value drops to 0 when it is revisited after the goal moves.
         """
+        self._check_transition(state, action, next_state)
         if self.known_goal[state]:
             return  # absorbing: a goal has no outgoing transitions in the model
         if self.config.window_rule == "exact":
@@ -568,11 +610,13 @@ class MBExpert(_StandaloneAgent):
         normalised: FloatArray = row / row.sum()
         return normalised
 
-    def plan(self, state: int) -> int:
-        """Value iteration (SimR); return the number of backups."""
+    def _config_budget(self) -> int | None:
+        return self.config.budget
+
+    def _infer(self, budget: int) -> tuple[int, int]:
+        """Value iteration (SimR); a sweep is one backup of every known pair."""
         cfg = self.config
-        budget = UNLIMITED_CAP if cfg.budget is None else cfg.budget
-        return int(
+        backups = int(
             self._iterate(
                 self.q_values,
                 self.transition,
@@ -585,6 +629,7 @@ class MBExpert(_StandaloneAgent):
                 self.rng,
             )
         )
+        return backups, int(self.known_pair.sum())
 
     def residual(self) -> float:
         r""":math:`\sum_{known} |\delta_{s,a}|` of Eq. 7 for the current Q and model."""

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from neurorl.agents.experts import Expert
+from neurorl.core.types import check_state
 from neurorl.rules.arbitration import (
     ExpertiseFormula,
     Selection,
@@ -178,6 +179,7 @@ class MetaController:
         self.experts = list(experts)
         self.arbitration = arbitration
         self.rng = rng
+        self.n_states = n_states
         self.n_actions = n_actions
         self.filter_weight = filter_weight
         self.cost = cost
@@ -204,18 +206,20 @@ class MetaController:
 
     def begin_episode(self, observation: int, info: dict[str, Any]) -> int:
         """Start in ``observation`` (nothing to learn yet) and choose the first action."""
+        s = check_state(observation, self.n_states, "MetaController.begin_episode")
         self._previous = None
         self._skip_learning = False
-        return self._decide(int(observation))
+        return self._decide(s)
 
     def step(self, reward: float, observation: int, info: dict[str, Any]) -> int:
         """Learn from the last transition, then choose the next action."""
-        self._learn(reward, int(observation))
-        return self._decide(int(observation))
+        s = check_state(observation, self.n_states, "MetaController.step")
+        self._learn(reward, s)
+        return self._decide(s)
 
     def end_episode(self, reward: float, observation: int, terminated: bool) -> None:
         """Learn from the last transition."""
-        self._learn(reward, int(observation))
+        self._learn(reward, check_state(observation, self.n_states, "MetaController.end_episode"))
         self._previous = None
 
     def metrics(self) -> dict[str, float]:
@@ -260,7 +264,7 @@ class MetaController:
         for i, expert in enumerate(self.experts):
             if everyone or i == winner:
                 start = time.perf_counter()
-                backups = expert.plan(state)
+                backups = int(expert.plan()["plan/backups"])
                 elapsed = time.perf_counter() - start
                 cost = float(backups + 1) if self.cost == "backups" else elapsed
                 self.filtered_costs[i, state] = low_pass(

@@ -13,6 +13,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from neurorl.core.types import check_state
 from neurorl.rules import (
     actor_critic_td,
     epsilon_greedy_probabilities,
@@ -53,6 +54,7 @@ class TabularAgentConfig:
             raise ValueError(f"unknown algorithm {self.algorithm!r}")
         if self.exploration not in ("softmax", "epsilon-greedy"):
             raise ValueError(f"unknown exploration {self.exploration!r}")
+        # alpha = 0 is allowed: it freezes the table, to evaluate a learned policy greedily.
         for name in ("alpha", "alpha_actor", "gamma", "epsilon"):
             value = getattr(self, name)
             if not 0.0 <= value <= 1.0:
@@ -113,11 +115,11 @@ class TabularAgent:
     def begin_episode(self, observation: int, info: dict[str, Any]) -> int:
         """Start an episode; returns the first action."""
         self._td_sum, self._steps = 0.0, 0
-        return self._act(int(observation))
+        return self._act(check_state(observation, self.q.shape[0], "TabularAgent.begin_episode"))
 
     def step(self, reward: float, observation: int, info: dict[str, Any]) -> int:
         """Learn from ``(s, a, reward, observation)`` and choose the next action."""
-        s_next = int(observation)
+        s_next = check_state(observation, self.q.shape[0], "TabularAgent.step")
         if self.config.algorithm == "sarsa":
             # SARSA needs a' before it can update: choose it first, then learn.
             s, a = self._state, self._action
@@ -132,11 +134,12 @@ class TabularAgent:
     def end_episode(self, reward: float, observation: int, terminated: bool) -> None:
         """Learn from the final transition; a terminal successor has value 0."""
         discount = 0.0 if terminated else self.config.gamma
+        s_next = check_state(observation, self.q.shape[0], "TabularAgent.end_episode")
         if self.config.algorithm == "sarsa" and not terminated:
             # Truncated episode: bootstrap on the policy's expectation, since no a' will be taken.
-            self._learn(reward, int(observation), discount, expected=True)
+            self._learn(reward, s_next, discount, expected=True)
             return
-        self._learn(reward, int(observation), discount)
+        self._learn(reward, s_next, discount)
 
     def metrics(self) -> dict[str, float]:
         """Mean absolute TD error over the episode."""

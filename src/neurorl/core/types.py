@@ -55,6 +55,22 @@ class ReplayCost:
 NO_REPLAY = ReplayCost(0, 0, 0.0, "none")
 
 
+def check_state(state: int, n_states: int, where: str) -> int:
+    """``int(state)``, or ``ValueError`` naming ``where`` unless ``0 <= state < n_states``.
+
+    A negative index would silently read the last row of a numpy table or a list.
+
+    >>> check_state(-1, 4, "Agent.step")
+    Traceback (most recent call last):
+    ...
+    ValueError: Agent.step: state -1 lies outside 0..3
+    """
+    s = int(state)
+    if not 0 <= s < n_states:
+        raise ValueError(f"{where}: state {state} lies outside 0..{n_states - 1}")
+    return s
+
+
 class ValueTable:
     r"""Q-values as Python lists with :math:`V(s)=\max_{a\in A(s)}Q(s,a)` maintained incrementally.
 

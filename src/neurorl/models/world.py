@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from neurorl.models.reward import RewardKind, RewardModel, make_reward_model
 from neurorl.models.transition import Estimate, Prior, TransitionModel, WindowMode, check_index
+from neurorl.rules.scalar import backup_term
 
 FloatArray = NDArray[np.float64]
 
@@ -78,11 +79,23 @@ class WorldModel:
             self.terminal[int(next_state)] = True
 
     def backup(self, v: Sequence[float], state: int, action: int, gamma: float) -> float:
-        """Eq. 4 for one pair, with ``v[s'] = max_k Q(s', k)``; does not modify anything."""
+        r"""Eq. 4 for one pair, with ``v[s'] = max_k Q(s', k)``; does not modify anything.
+
+        :math:`\sum_{s'} \hat T(s,a,s')[\hat R(s,a,s') + \gamma v(s')]`, one
+        :func:`~neurorl.rules.scalar.backup_term` per observed successor.
+        """
+        total = 0.0
+        reward = self.rewards.reward
+        for s2, p in self.transitions.successors(state, action):
+            total += backup_term(p, reward(state, action, s2), gamma, v[s2])
+        return total
+
+    def expected_value(self, v: Sequence[float], state: int, action: int) -> float:
+        r""":math:`\sum_{s'} \hat T(s,a,s')\, v(s')` over the observed successors."""
         total = 0.0
         for s2, p in self.transitions.successors(state, action):
             total += p * v[s2]
-        return self.rewards.rows[state][action] + gamma * total
+        return total
 
     def known_pairs(self) -> list[tuple[int, int]]:
         """Pairs with at least one outcome, excluding absorbing states, in ``(s, a)`` order."""

@@ -33,6 +33,7 @@ from neurorl.rules.planning import (
     prioritized_sweeping_priority,
     sample_weighted_priority,
 )
+from neurorl.rules.scalar import q_learning_increment, shuffle_in_place
 
 PriorityRule = Literal["predecessor", "arrival", "sample_weighted"]
 
@@ -120,7 +121,9 @@ class PrioritizedSweeping:
         model, gamma, rows, v = self.model, self.gamma, values.rows, values.v
         items = model.predecessor_items(state, self.predecessor_threshold)
         if rng is not None and self.shuffle_predecessors and len(items) > 1:
-            items = [items[i] for i in rng.permutation(len(items))]
+            order = np.arange(len(items))
+            shuffle_in_place(order, len(items), rng)
+            items = [items[i] for i in order]
         for (s2, a2), probability in items:
             error = prioritized_sweeping_priority(model.backup(v, s2, a2, gamma), rows[s2][a2])
             if self.priority_rule == "predecessor":
@@ -206,8 +209,13 @@ class ValueIterationSweep:
         known = self.model.known_pairs()
         model, gamma = self.model, self.gamma
 
+        order = np.arange(len(known))
+
         def next_pass() -> list[tuple[int, int]]:
-            return [known[i] for i in rng.permutation(len(known))] if self.shuffle else known
+            if not self.shuffle:
+                return known
+            shuffle_in_place(order, len(known), rng)  # reshuffles the previous pass's order
+            return [known[i] for i in order]
 
         def backup(pair: tuple[int, int]) -> tuple[int, int, float, float]:
             s, a = pair
@@ -259,10 +267,13 @@ class DynaPlanning:
             self._seen.add(pair)
             self.pairs.append(pair)
 
-    def _target(self, values: ValueTable, s: int, a: int, rng: np.random.Generator) -> float:
+    def _outcome(
+        self, values: ValueTable, s: int, a: int, rng: np.random.Generator
+    ) -> tuple[float, float]:
+        r"""The planning target's reward and successor value: sampled, or their expectations."""
         model = self.model
         if self.update == "expected":
-            return model.backup(values.v, s, a, self.gamma)
+            return model.rewards.rows[s][a], model.expected_value(values.v, s, a)
         outcomes = model.transitions.successors(s, a)
         s2 = outcomes[0][0]
         if len(outcomes) > 1:
@@ -272,7 +283,7 @@ class DynaPlanning:
                 cumulative += p
                 if u < cumulative:
                     break
-        return model.rewards.reward(s, a, s2) + self.gamma * values.v[s2]
+        return model.rewards.reward(s, a, s2), values.v[s2]
 
     def replay(
         self,
@@ -282,7 +293,7 @@ class DynaPlanning:
         budget: int | None = None,
     ) -> ReplayCost:
         """Run planning steps until ``stop`` or ``budget``."""
-        rows, alpha, pairs = values.rows, self.alpha, self.pairs
+        rows, alpha, gamma, pairs = values.rows, self.alpha, self.gamma, self.pairs
 
         def next_pass() -> list[int]:
             return rng.integers(0, len(pairs), size=len(pairs)).tolist()  # type: ignore[no-any-return]
@@ -290,7 +301,8 @@ class DynaPlanning:
         def backup(index: int) -> tuple[int, int, float, float]:
             s, a = pairs[index]
             old = rows[s][a]
-            new = old + alpha * (self._target(values, s, a, rng) - old)
+            reward, v_next = self._outcome(values, s, a, rng)
+            new = old + q_learning_increment(old, reward, gamma, v_next, False, alpha)
             values.set(s, a, new)
             return s, a, old, new
 

@@ -8,9 +8,11 @@ Every replayed transition ``(s, a, r, s', done)`` gets the Q-learning update of 
 (no bootstrap when ``done``). One update is one *backup*. Strategies differ in the order:
 
 * :class:`BackwardReplay` (Lin 1992): newest first, the same order in every pass.
-* :class:`ShuffledReplay`: a uniform permutation drawn when the phase starts, reused for every
-  pass (both references, X15) or re-drawn each pass (``reshuffle_each_pass=True``, the E3
-  paper reading, X29). ``buffer="reference"`` reproduces the E2 reference buffer (X14).
+* :class:`ShuffledReplay`: a uniform permutation (Fisher-Yates,
+  :func:`neurorl.rules.scalar.shuffle_in_place`) of the buffer drawn when the phase starts,
+  reused for every pass (both references, X15) or re-drawn each pass
+  (``reshuffle_each_pass=True``, the E3 paper reading, X29). ``buffer="reference"`` reproduces
+  the E2 reference buffer (X14).
 * :class:`UniformReplay`: independent uniform draws with replacement (the E3 reference, X29).
 * :class:`PrioritizedReplay`: highest :math:`|\delta|` first (Schaul et al. 2015, one entry per
   ``(s, a)``); the replayed pair is re-queued with its new :math:`|\delta|`.
@@ -31,6 +33,7 @@ from neurorl.core.types import ReplayCost, Transition, ValueTable
 from neurorl.replay.base import PhaseResult, check_transition, queue_loop, run_phase
 from neurorl.replay.memory import EpisodicMemory
 from neurorl.replay.priority import FullPolicy, PriorityBuffer, TieOrder
+from neurorl.rules.scalar import q_learning_increment, shuffle_in_place
 
 
 def check_rates(alpha: float, gamma: float, where: str) -> None:
@@ -60,7 +63,7 @@ def q_learning_pass(
     remaining = limit - n
     for s, a, r, s2, done in order if len(order) <= remaining else order[:remaining]:
         old = rows[s][a]
-        new = old + alpha * ((r if done else r + gamma * v[s2]) - old)
+        new = old + q_learning_increment(old, r, gamma, v[s2], done, alpha)
         set_value(s, a, new)
         n += 1
         if after_backup(s, a, old, new):
@@ -189,11 +192,14 @@ class ShuffledReplay(_OrderedReplay):
                 self._pending.clear()
                 base = self._reference
             else:
-                base = self.memory.oldest_first()
+                base = self.memory.newest_first()
             self._base = base
+            self._permutation = np.arange(len(base))
         if pass_index == 0 or self.reshuffle_each_pass:
-            permutation = rng.permutation(len(self._base))
-            self._order = [self._base[i] for i in permutation]
+            # A new pass shuffles the previous pass's order again (a uniform permutation of a
+            # uniform permutation is uniform); the compiled kernel does the same.
+            shuffle_in_place(self._permutation, len(self._permutation), rng)
+            self._order = [self._base[i] for i in self._permutation]
             if self.buffer == "reference":
                 self._reference = list(self._order)
         return self._order
@@ -300,8 +306,7 @@ class PrioritizedReplay:
     def _backup(self, values: ValueTable, s: int, a: int) -> tuple[float, float]:
         r, s2, done = self._outcome[(s, a)]
         old = values.rows[s][a]
-        target = r if done else r + self.gamma * values.v[s2]
-        new = old + self.alpha * (target - old)
+        new = old + q_learning_increment(old, r, self.gamma, values.v[s2], done, self.alpha)
         values.set(s, a, new)
         self.queue.insert((s, a), self._rpe(values, s, a))
         if self.predecessors:
