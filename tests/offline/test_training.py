@@ -171,6 +171,10 @@ def test_cli_make_train_evaluate(tmp_path):
             str(data),
             "--fqe-steps",
             "5",
+            "--fqe-refits",
+            "1",
+            "--json",
+            "--no-progress",
         ],
     )
     assert res.exit_code == 0, res.output
