@@ -1,4 +1,10 @@
-"""Every configuration of docs/replay.md's Massi table builds and runs (paper and reference)."""
+"""Every configuration of docs/replay.md's Massi table builds and runs (paper and reference).
+
+The E3 experts exist once, in :mod:`neurorl.agents.experts`. The ``activation-*`` and
+``residual-*`` configurations below are the generic agents with the E3 stop criteria (Eqs. 7-11)
+and Table 3's parameters: they check that the replay layer's criteria and planners run with
+those settings, not that they reproduce the experts.
+"""
 
 import numpy as np
 import pytest
@@ -19,7 +25,7 @@ E2_MF = {"alpha": 0.8, "gamma": 0.9, "beta": 15.0, "buffer_size": 90}
 E1_TABLE = StopConfig("sum_delta", 0.001, measure="table")
 E2_ABS = StopConfig("sum_delta", 0.001, max_passes=1000, on_max_passes="warn")
 E2_SIGNED = StopConfig("sum_delta", 0.001, measure="signed", max_passes=1000, on_max_passes="raise")
-E3_MF = {
+E3_STOP_MF = {
     "alpha": 0.6,
     "gamma": 0.9,
     "beta": 50.0,
@@ -28,7 +34,7 @@ E3_MF = {
     "trigger": Trigger("every_step"),
     "stop": StopConfig("activation", 0.1, replay_constant=100),
 }
-E3_MB = {
+E3_STOP_MB = {
     "planner": "value_iteration",
     "online_backup": False,
     "gamma": 0.95,
@@ -54,8 +60,10 @@ MF_CONFIGS = {
     "e2-mf-shuffled-ref": QReplayConfig(
         replay="shuffled", stop=E2_SIGNED, shuffle_buffer="reference", **E2_MF
     ),
-    "e3-mf-expert": QReplayConfig(replay="shuffled", reshuffle_each_pass=True, budget=100, **E3_MF),
-    "e3-mf-expert-ref": QReplayConfig(replay="uniform", **E3_MF),
+    "activation-decay-shuffled": QReplayConfig(
+        replay="shuffled", reshuffle_each_pass=True, budget=100, **E3_STOP_MF
+    ),
+    "activation-decay-uniform": QReplayConfig(replay="uniform", **E3_STOP_MF),
 }
 MB_CONFIGS = {
     "e1-ps": ModelBasedConfig(
@@ -92,8 +100,10 @@ MB_CONFIGS = {
     "e2-ps-arrival": ModelBasedConfig(
         gamma=0.9, beta=15.0, queue_capacity=90, priority_rule="arrival"
     ),
-    "e3-mb-expert": ModelBasedConfig(budget=200, **E3_MB),
-    "e3-mb-expert-ref": ModelBasedConfig(model_window_mode="reference", **E3_MB),
+    "residual-value-iteration": ModelBasedConfig(budget=200, **E3_STOP_MB),
+    "residual-value-iteration-ref-window": ModelBasedConfig(
+        model_window_mode="reference", **E3_STOP_MB
+    ),
 }
 
 
