@@ -554,9 +554,12 @@ def fqe_config_for(
     :math:`K = \lceil \log(\text{tolerance}) / \log\gamma \rceil` backups to shrink the
     initial error to ``tolerance`` of its size (459 for gamma 0.99 and 1 %). The default is
     ``K = min(H, that)`` backups of ``U = 50`` steps each at lr 1e-3, batch 256 and 2x64
-    (checked on Pendulum, docs/offline.md: 5,000 steps with a target update every 100 give 50
-    backups, far too few for horizon 200 at gamma 0.99). ``fields`` override any field,
-    ``steps`` included.
+    (the old CLI default, 5,000 steps with a target update every 100, gives 50 backups, too
+    few for horizon 200 at gamma 0.99). Measured on Pendulum (docs/offline.md, issue 27
+    section), these defaults do **not** yet reach the Monte Carlo value: -163.9 against
+    -133.6 (-22.6 %), worse than the old default's -154.7 (-15.8 %); enough backups are
+    necessary, not sufficient, and the per-backup fit still needs tuning. ``fields``
+    override any field, ``steps`` included.
     """
     lengths = {ep.length for ep in dataset.episodes}
     discounted = math.ceil(math.log(tolerance) / math.log(gamma)) if 0 < gamma < 1 else max(lengths)
