@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 
 from neurorl.core.types import check_state
 from neurorl.rules.arbitration import activation_decay
+from neurorl.rules.planning import bellman_residual
 from neurorl.rules.scalar import q_learning_increment, shuffle_in_place, softmax_sample
 from neurorl.rules.selection import softmax_probabilities
 
@@ -633,7 +634,8 @@ class MBExpert(_StandaloneAgent):
 
     def residual(self) -> float:
         r""":math:`\sum_{known} |\delta_{s,a}|` of Eq. 7 for the current Q and model."""
-        value = np.where(self.known_goal, 0.0, self.q_values.max(axis=1))
         reward = self.transition[:, :, self.known_goal] @ self.goal_value[self.known_goal]
-        backup = reward + self.config.gamma * (self.transition @ value)
-        return float(np.abs(backup - self.q_values)[self.known_pair].sum())
+        delta = bellman_residual(
+            self.q_values, self.transition, reward, self.config.gamma, terminal=self.known_goal
+        )
+        return float(np.abs(delta)[self.known_pair].sum())

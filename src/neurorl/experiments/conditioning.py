@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from neurorl.rules.td import td0_error
 from neurorl.runner.registry import Claim, Experiment, register
 from neurorl.runner.results import ResultsDir
 from neurorl.runner.units import Unit
@@ -90,7 +91,7 @@ def run_trial(
     delta = np.zeros(config.n_steps)
     for t in range(1, config.n_steps):
         v_prev, v_now = x[t - 1] @ w, x[t] @ w
-        delta[t] = rewards[t] + config.gamma * v_now - v_prev
+        delta[t] = td0_error(v_prev, rewards[t], config.gamma, v_now)
         if learn:
             w = w + config.alpha * delta[t] * x[t - 1]
     return w, delta, x @ w

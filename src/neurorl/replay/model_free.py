@@ -277,8 +277,8 @@ class PrioritizedReplay:
 
     def _rpe(self, values: ValueTable, s: int, a: int) -> float:
         r, s2, done = self._outcome[(s, a)]
-        target = r if done else r + self.gamma * values.v[s2]
-        return abs(target - values.rows[s][a])
+        # |delta| of Eq. 1: the increment with alpha = 1
+        return abs(q_learning_increment(values.rows[s][a], r, self.gamma, values.v[s2], done, 1.0))
 
     def replay(
         self,
