@@ -20,7 +20,7 @@ import typer
 USAGE_ERROR = 2
 """Exit status of bad input: an unknown name, a malformed value, a data file that fails checks."""
 INTERRUPTED = 130
-"""Exit status of a run stopped by SIGINT or SIGTERM (128 + SIGINT, as shells report Ctrl-C)."""
+"""Exit status of a run stopped by Ctrl-C (128 + SIGINT, as shells report it); 143 for SIGTERM."""
 
 _debug = False
 
@@ -45,6 +45,16 @@ def message_of(exc: BaseException) -> str:
     if isinstance(exc, KeyError) and exc.args:
         return str(exc.args[0])
     return str(exc) or type(exc).__name__
+
+
+def interrupted(message: str, signum: int | None = None) -> NoReturn:
+    """Print MESSAGE (how far a run got, how to resume it) on stderr; exit with 128 + signum.
+
+    That is the status a shell reports for a process killed by the signal (130 for SIGINT),
+    so scripts and job schedulers see the run as interrupted, not as failed.
+    """
+    typer.secho(message, fg=typer.colors.YELLOW, err=True)
+    raise typer.Exit(code=INTERRUPTED if signum is None else 128 + signum)
 
 
 def did_you_mean(word: str, options: Iterable[str]) -> str:

@@ -18,7 +18,14 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from neurorl.cli.catalogue import catalogue
-from neurorl.cli.errors import INTERRUPTED, did_you_mean, fail, message_of, set_debug, warn
+from neurorl.cli.errors import (
+    did_you_mean,
+    fail,
+    interrupted,
+    message_of,
+    set_debug,
+    warn,
+)
 from neurorl.cli.help import plain
 
 if TYPE_CHECKING:
@@ -348,7 +355,7 @@ def run(
         finally:
             executor.close()
     except RunInterrupted as exc:
-        fail(f"{exc}; resume with: neurorl run {name} --resume {out}", code=INTERRUPTED, exc=exc)
+        interrupted(f"{exc}; resume with: {exc.resume_command}", exc.signum)
     except (KeyError, ValueError, RunError, FileNotFoundError) as exc:
         fail(message_of(exc), exc=exc)
     typer.echo(f"results: {results.path}")
@@ -393,7 +400,7 @@ def reproduce(
     from neurorl.analysis.report import write_report
     from neurorl.runner.executors import make_executor
     from neurorl.runner.reproduce import reproductions, run_reproduction
-    from neurorl.runner.run import RunError
+    from neurorl.runner.run import RunError, RunInterrupted
 
     available = reproductions()
     if target not in available:
@@ -409,6 +416,12 @@ def reproduce(
             quick=quick,
             seed=seed,
             executor_factory=lambda: make_executor(workers, scheduler),
+        )
+    except RunInterrupted as exc:
+        interrupted(
+            f"{exc.experiment}: {exc}; resume with: {exc.resume_command}, "
+            f"or rerun: neurorl reproduce {target}{' --quick' if quick else ''} --out {out}",
+            exc.signum,
         )
     except (RunError, FileExistsError) as exc:
         fail(message_of(exc), exc=exc)

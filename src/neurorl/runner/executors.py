@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing
+import signal
 import time
 import traceback
 from collections.abc import Iterable, Iterator, Mapping
@@ -76,7 +77,12 @@ def run_unit_task(task: UnitTask) -> UnitOutcome:
 
 
 class Executor(Protocol):
-    """Runs tasks and yields their outcomes as they finish."""
+    """Runs tasks and yields their outcomes as they finish.
+
+    An executor may also define ``interrupt() -> list[UnitOutcome]``: stop its workers at once
+    and return the outcomes that finished but were not yet yielded, so that a run stopped by
+    SIGINT or SIGTERM saves them (``run_experiment`` calls it when present).
+    """
 
     description: str
 
@@ -103,6 +109,28 @@ class SerialExecutor:
         """Nothing to release."""
 
 
+def _ignore_sigint() -> None:
+    """Worker initializer: Ctrl-C reaches the whole process group; the parent alone handles it.
+
+    Without this every worker prints a KeyboardInterrupt traceback and the pool breaks before
+    the parent could save the units that finished. The parent stops the workers itself.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _finished_outcomes(futures: Iterable[Any], yielded: set[Any]) -> list[UnitOutcome]:
+    """Results of the futures done but not yet yielded (their units finished)."""
+    outcomes: list[UnitOutcome] = []
+    for fut in futures:
+        if fut in yielded or not fut.done() or fut.cancelled():
+            continue
+        try:
+            outcomes.append(fut.result())
+        except Exception:  # a worker lost in the stop: its unit reruns on resume
+            continue
+    return outcomes
+
+
 class ProcessExecutor:
     """Runs units in ``workers`` local processes (spawned, so no state leaks from the parent)."""
 
@@ -112,14 +140,32 @@ class ProcessExecutor:
         self.workers = workers
         self.description = f"{workers} local processes"
         self._pool = cf.ProcessPoolExecutor(
-            max_workers=workers, mp_context=multiprocessing.get_context("spawn")
+            max_workers=workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_ignore_sigint,
         )
+        self._futures: list[cf.Future[UnitOutcome]] = []
+        self._yielded: set[cf.Future[UnitOutcome]] = set()
 
     def run(self, tasks: Iterable[UnitTask]) -> Iterator[UnitOutcome]:
         """Submit every task, yield outcomes as they complete."""
         futures = [self._pool.submit(run_unit_task, t) for t in tasks]
+        self._futures.extend(futures)
         for fut in cf.as_completed(futures):
+            self._yielded.add(fut)
             yield fut.result()
+
+    def interrupt(self) -> list[UnitOutcome]:
+        """Cancel what has not started, stop the workers, return the unyielded finished units."""
+        for fut in self._futures:
+            fut.cancel()
+        finished = _finished_outcomes(self._futures, self._yielded)
+        # Units still running are abandoned (they rerun on resume): terminate their processes
+        # rather than wait for them. The pool keeps its processes in a private mapping.
+        for process in list(getattr(self._pool, "_processes", {}).values()):
+            process.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        return finished
 
     def close(self) -> None:
         """Shut the pool down."""
@@ -134,6 +180,8 @@ class DaskExecutor:
 
         self._client = Client(address)  # type: ignore[no-untyped-call]
         self.description = f"Dask cluster at {address}"
+        self._futures: list[Any] = []
+        self._yielded: set[Any] = set()
 
     def run(self, tasks: Iterable[UnitTask]) -> Iterator[UnitOutcome]:
         """Submit every task to the cluster, yield outcomes as they complete."""
@@ -142,9 +190,17 @@ class DaskExecutor:
         task_list = list(tasks)
         # pure=False: two tasks are never merged by Dask even if their arguments hash alike.
         futures = [self._client.submit(run_unit_task, t, pure=False) for t in task_list]
+        self._futures.extend(futures)
         for fut in as_completed(futures):  # type: ignore[no-untyped-call]
+            self._yielded.add(fut)
             outcome: UnitOutcome = fut.result()
             yield outcome
+
+    def interrupt(self) -> list[UnitOutcome]:
+        """Collect the finished, unyielded units; cancel the others on the cluster."""
+        finished = _finished_outcomes(self._futures, self._yielded)
+        self._client.cancel(self._futures)  # type: ignore[no-untyped-call]
+        return finished
 
     def close(self) -> None:
         """Disconnect from the cluster (the cluster keeps running)."""

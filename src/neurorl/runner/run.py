@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
+import signal
+import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -37,13 +40,62 @@ class RunError(RuntimeError):
 
 
 class RunInterrupted(RuntimeError):
-    """SIGINT or SIGTERM stopped a run; the units finished before it are saved."""
+    """SIGINT or SIGTERM stopped a run; the units finished before it are saved.
 
-    def __init__(self, finished: int, total: int, path: Path) -> None:
+    ``str()`` is ``interrupted after K of N units``; :attr:`resume_command` tells how to go on.
+    """
+
+    def __init__(self, experiment: str, finished: int, total: int, path: Path, signum: int) -> None:
         super().__init__(f"interrupted after {finished} of {total} units")
+        self.experiment = experiment
         self.finished = finished
         self.total = total
         self.path = path
+        self.signum = signum
+        self.signal = signal.Signals(signum).name
+
+    @property
+    def resume_command(self) -> str:
+        """The command line that resumes the run."""
+        return f"neurorl run {self.experiment} --resume {self.path}"
+
+
+class _Stop(BaseException):
+    """Raised in the main thread by the signal handler of a running experiment.
+
+    A BaseException, like KeyboardInterrupt: the executors catch every Exception of a unit and
+    report it as that unit's failure, which a stop request must not become.
+    """
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def _stop_on_signals() -> Iterator[None]:
+    """While the units run, turn SIGINT and SIGTERM into :class:`_Stop` in this thread.
+
+    After the first signal both are ignored until the run has saved what finished (a second
+    Ctrl-C would otherwise abort the saving half-way); the previous handlers come back after.
+    Signal handlers can only be set from the main thread; elsewhere nothing changes.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    stops = (signal.SIGINT, signal.SIGTERM)
+
+    def handler(signum: int, frame: object) -> None:
+        for s in stops:
+            signal.signal(s, signal.SIG_IGN)
+        raise _Stop(signum)
+
+    previous = {s: signal.signal(s, handler) for s in stops}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
 
 
 def resume_config(out: Path) -> tuple[Experiment, Any, int]:
@@ -118,14 +170,29 @@ def run_experiment(
             n_units=len(units),
         )
         tasks = [UnitTask(experiment.name, config_to_dict(config), u, seed) for u in pending]
-        failures = _drive(
-            results,
-            executor.run(tasks),
-            len(units),
-            len(units) - len(pending),
-            config_record,
-            progress,
-        )
+        try:
+            with _stop_on_signals():
+                failures = _drive(
+                    results,
+                    executor,
+                    tasks,
+                    len(units),
+                    len(units) - len(pending),
+                    config_record,
+                    progress,
+                )
+        except _Stop as stop:
+            finished = len(results.finished_units() & {u.unit_id for u in units})
+            interrupted = RunInterrupted(
+                experiment.name, finished, len(units), results.path, stop.signum
+            )
+            log.warning(
+                "%s by %s; resume with: %s",
+                interrupted,
+                interrupted.signal,
+                interrupted.resume_command,
+            )
+            raise interrupted from None
         if failures:
             raise RunError(
                 f"{len(failures)} of {len(units)} units failed (see {results.failures_path}); "
@@ -203,12 +270,14 @@ def _check_unique(units: Sequence[Unit]) -> None:
 
 def _drive(
     results: ResultsDir,
-    outcomes: Any,
+    executor: Executor,
+    tasks: list[UnitTask],
     total: int,
     already: int,
     config_record: dict[str, Any],
     show: bool,
 ) -> list[UnitFailure]:
+    """Run the tasks, saving each outcome as it arrives; on a stop, save the finished ones too."""
     failures: list[UnitFailure] = []
     columns = (
         TextColumn("[bold]{task.description}"),
@@ -219,8 +288,8 @@ def _drive(
     )
     with Progress(*columns, disable=not show, transient=False) as bar:
         task_id = bar.add_task(str(config_record["experiment"]), total=total, completed=already)
-        outcome: UnitOutcome
-        for outcome in outcomes:
+
+        def save(outcome: UnitOutcome) -> None:
             if isinstance(outcome, UnitFailure):
                 failures.append(outcome)
                 seed = config_record["seed"]
@@ -255,6 +324,16 @@ def _drive(
                     },
                 )
             bar.advance(task_id)
+
+        try:
+            for outcome in executor.run(tasks):
+                save(outcome)
+        except _Stop:
+            # Units that finished in a worker while this process waited or saved another one.
+            interrupt = getattr(executor, "interrupt", None)
+            for outcome in interrupt() if interrupt is not None else []:
+                save(outcome)
+            raise
     return failures
 
 
