@@ -32,7 +32,7 @@ typecheck: setup
 
 test: setup lint typecheck
 	$(BIN)/pytest -m "not slow" -n 2 -q
-	$(BIN)/pytest --doctest-modules src/neurorl --doctest-glob="*.md" docs/compose.md -q -p no:cacheprovider
+	$(BIN)/pytest --doctest-modules src/neurorl --doctest-glob="*.md" docs/compose.md README.md -q -p no:cacheprovider
 	$(MAKE) --no-print-directory docs check-wheel
 
 # The documentation site (MkDocs + Material, API reference from the docstrings): site/index.html.
