@@ -80,3 +80,28 @@ def test_catalogue_agrees_with_the_registry():
         assert entry.description == experiment.description
         assert entry.presets == tuple(sorted(experiment.presets))
         assert entry.module == experiment.run_unit.__module__
+
+
+def test_without_a_static_catalogue_the_experiments_are_imported(monkeypatch):
+    """A registration the catalogue cannot read makes list and run fall back to the registry."""
+    from typer.testing import CliRunner
+
+    import neurorl.cli.main as cli
+
+    monkeypatch.setattr(cli, "catalogue", lambda: None)
+    runner = CliRunner()
+    listed = runner.invoke(cli.app, ["list"])
+    assert listed.exit_code == 0 and "massi2022-tmaze" in listed.output
+    wrong = runner.invoke(cli.app, ["run", "td-chian", "--help"])
+    assert wrong.exit_code == 2 and "(did you mean 'td-chain'?)" in wrong.output
+    helped = runner.invoke(cli.app, ["run", "td-chain", "--help"])
+    assert helped.exit_code == 0 and "  n_trials: int = 20" in helped.output
+
+
+def test_a_computed_registration_disables_the_catalogue():
+    from neurorl.cli.catalogue import _entries_of
+
+    literal = 'EXPERIMENT = register(Experiment(name="a", description="d", presets={"paper": C()}))'
+    assert [(e.name, e.presets) for e in _entries_of(literal, "m")] == [("a", ("paper",))]
+    computed = 'EXPERIMENT = register(Experiment(name=NAME, description="d"))'
+    assert _entries_of(computed, "m") is None
