@@ -114,4 +114,7 @@ def test_individuals_option_and_the_deprecated_agents_alias(tmp_path):
     assert json.loads((old / "config.json").read_text())["config"]["n_individuals"] == 2
     result = runner.invoke(app, [*args, "--individuals", "abc", "--out", str(tmp_path / "bad")])
     assert result.exit_code == 2
-    assert "n_individuals: 'abc' is not a valid int" in result.output
+    assert (
+        "massi2022-tmaze: --individuals abc: n_individuals: 'abc' is not a valid int"
+        in result.output
+    )

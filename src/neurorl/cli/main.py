@@ -242,13 +242,22 @@ def build_config(
     sets: list[str],
 ) -> Any:
     """The config of a run: preset, then ``--quick``, then aliases, then ``--set`` pairs."""
-    from neurorl.runner.registry import apply_overrides, config_fields
+    from neurorl.runner.registry import apply_overrides, config_fields, parse_value
 
     config = experiment.default_config(variant)
     if quick and experiment.quick is not None:
         config = experiment.quick(config)
+    fields = config_fields(experiment.config_type)
+    option_of = {key: option for option, key in experiment.cli_aliases.items()}
+    for key, value in aliases.items():
+        try:
+            parse_value(value, fields[key], key)
+        except ValueError as exc:  # name the option typed, not only the config key behind it
+            raise ValueError(
+                f"{experiment.name}: --{option_of.get(key, key)} {value}: {exc}"
+            ) from exc
     overrides = dict(aliases)
-    valid = sorted(config_fields(experiment.config_type))
+    valid = sorted(fields)
     for item in sets:
         key, sep, value = item.partition("=")
         if not sep:
