@@ -24,10 +24,6 @@ app = typer.Typer(
 )
 
 
-def _fail(message: str, exc: BaseException | None = None) -> None:
-    fail(message, exc=exc)
-
-
 @app.command("make-pendulum")
 def make_pendulum(
     out: Annotated[Path, typer.Option(help="output file (.parquet or .npz)")] = Path(
@@ -42,7 +38,7 @@ def make_pendulum(
     from neurorl.offline.pendulum import make_pendulum_dataset
 
     if quality not in ("medium", "random"):
-        _fail(f"--quality must be medium or random, got {quality!r}")
+        fail(f"--quality must be medium or random, got {quality!r}")
     data = make_pendulum_dataset(quality, episodes, horizon, seed)  # type: ignore[arg-type]
     path = data.save(out)
     typer.echo(json.dumps({"path": str(path), **data.describe()}))
@@ -77,7 +73,7 @@ def train(
     from neurorl.offline.training import TrainConfig, Trainer
 
     if algo not in ("td3bc", "cql"):
-        _fail(f"--algo must be td3bc or cql, got {algo!r}")
+        fail(f"--algo must be td3bc or cql, got {algo!r}")
     torch.set_num_threads(1)
     try:
         data = OfflineDataset.load(dataset)
@@ -102,7 +98,7 @@ def train(
             warn(str(warning.message))
         policy = trainer.train(resume=resume)
     except (DatasetValidationError, FileNotFoundError, ValueError) as exc:
-        _fail(str(exc), exc)
+        fail(str(exc), exc=exc)
         return
     typer.echo(f"policy: {policy}")
     logs = [out_dir / name for name in ("train.csv", "eval.csv") if (out_dir / name).exists()]
@@ -162,7 +158,7 @@ def evaluate(
             overrides = {} if fqe_steps is None else {"steps": fqe_steps}
             fqe_config = ope.fqe_config_for(data, gamma, **overrides)
     except (DatasetValidationError, FileNotFoundError, ValueError) as exc:
-        _fail(str(exc), exc)
+        fail(str(exc), exc=exc)
         return
     n_fits = 0 if fqe_config is None else 1 + fqe_refits
     with _Bar(progress, 2 + n_fits + (1 if rollouts else 0)) as bar:
