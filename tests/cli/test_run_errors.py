@@ -66,3 +66,25 @@ def test_an_incomplete_data_folder_is_refused_before_the_run(tmp_path, data_copy
     assert result.exit_code == 2
     assert "input data refused before any unit started" in result.output
     assert f"it lacks {COUNTS}" in result.output and not out.exists()
+
+
+def test_an_invalid_mdp_from_a_data_file_names_the_file(tmp_path, data_copy):
+    """Each line parses, but state 25's exits all lead out of the 36-state maze."""
+    moved, seen = [], set()
+    for line in (data_copy / COUNTS).read_text().splitlines(keepends=True):
+        fields = line.split(",")
+        if len(fields) == 4 and fields[0] == "25":
+            if fields[1] in seen:
+                continue
+            seen.add(fields[1])
+            fields[2] = "40"
+        moved.append(",".join(fields))
+    (data_copy / COUNTS).write_text("".join(moved))
+    result, out = _run(tmp_path)
+    assert result.exit_code == 2
+    assert result.output == (
+        "error: massi2022-circular: input data refused before any unit started: "
+        f"{data_copy / COUNTS}: the MDP built from this file is invalid: "
+        "massi2022-circular-deterministic: state 25 has no allowed action\n"
+    )
+    assert not out.exists()
