@@ -10,6 +10,7 @@ others.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import importlib
 import multiprocessing
 import signal
 import time
@@ -31,6 +32,9 @@ class UnitTask:
     config: Mapping[str, Any]
     unit: Unit
     run_seed: int
+    module: str = ""
+    """The module that registers the experiment: a worker imports it alone rather than every
+    experiment (seconds per worker start). Empty, or not registering it: all are imported."""
 
 
 @dataclass(frozen=True)
@@ -58,11 +62,11 @@ UnitOutcome = UnitSuccess | UnitFailure
 def run_unit_task(task: UnitTask) -> UnitOutcome:
     """Run one unit (in whatever process this is) and capture its outcome."""
     # Imported here so that worker processes (spawned, or Dask workers) register experiments.
-    from neurorl.runner.registry import config_from_dict, get_experiment
+    from neurorl.runner.registry import config_from_dict
 
     start = time.perf_counter()
     try:
-        experiment = get_experiment(task.experiment)
+        experiment = _experiment_of(task)
         config = config_from_dict(experiment.config_type, task.config)
         seed_seq = task.unit.seed_sequence(task.run_seed)
         tables = dict(experiment.run_unit(config, task.unit, seed_seq))
@@ -74,6 +78,18 @@ def run_unit_task(task: UnitTask) -> UnitOutcome:
             traceback.format_exc(),
             time.perf_counter() - start,
         )
+
+
+def _experiment_of(task: UnitTask) -> Any:
+    from neurorl.runner.registry import EXPERIMENTS, get_experiment
+
+    if task.module and task.experiment not in EXPERIMENTS:
+        try:
+            importlib.import_module(task.module)
+        except ImportError:
+            pass  # e.g. a test module not importable here: look the name up among all
+    found = EXPERIMENTS.get(task.experiment)
+    return found if found is not None else get_experiment(task.experiment)
 
 
 class Executor(Protocol):

@@ -169,7 +169,10 @@ def run_experiment(
             executor=executor.description,
             n_units=len(units),
         )
-        tasks = [UnitTask(experiment.name, config_to_dict(config), u, seed) for u in pending]
+        module = getattr(experiment.run_unit, "__module__", "") or ""
+        tasks = [
+            UnitTask(experiment.name, config_to_dict(config), u, seed, module) for u in pending
+        ]
         try:
             with _stop_on_signals():
                 failures = _drive(
