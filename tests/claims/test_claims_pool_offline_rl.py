@@ -1,5 +1,9 @@
-"""``pool-offline-rl``: the report's findings, checked on hand-made ``summary``, alpha-selection
-and ``adaptation`` tables.
+"""``pool-offline-rl``: the report's findings, checked on hand-made ``summary``, alpha-selection,
+``policy_shots`` and ``adaptation`` tables.
+
+The outcome claims (issue 18) compare an agent with the best constant and with behaviour cloning
+in simulator pot rate on the same test shots; their verdicts here are known by construction:
+the agent's per-shot outcomes are those of the baseline plus (or minus) a set of shots flipped.
 
 The adaptation curves are 5 trials per block over blocks 1-10; the fits use blocks 4-9 (no agent
 curve in the table), 30 trials. A linear curve is ``0.2 x`` and an exponential one
@@ -70,19 +74,11 @@ def run(tmp_path, human=0.4, algos=ALGOS, rates=None, shapes=None):
     return claims_of(tmp_path, NAME, tables)
 
 
-def success(claims, algo):
-    (claim,) = [c for c in claims if "test success" in c.claim and c.measured.startswith(algo)]
-    return claim
-
-
 def test_all_claims_hold(tmp_path):
     shapes = {"reward": linear, "error": exponential}
     claims = run(tmp_path, rates={0.2: 0.5, 2.5: 0.7, 10.0: 0.6}, shapes=shapes)
-    assert len(claims) == 4
+    assert len(claims) == 2
     assert all(c.holds is True for c in claims), [c for c in claims if c.holds is not True]
-    assert success(claims, "td3bc").measured == (
-        "td3bc: metric 0.380, simulator 0.500; humans (recorded) 0.400"
-    )
     alpha = claim_with(claims, "arg-max of the validation success")
     assert alpha.measured == (
         "validation success by alpha 0.2: 0.500, 2.5: 0.700, 10: 0.600; selected 2.5, used 2.5"
@@ -91,35 +87,13 @@ def test_all_claims_hold(tmp_path):
 
 
 def test_all_claims_fail(tmp_path):
-    algos = {
-        "td3bc": {**ALGOS["td3bc"], "test_success_rate": 0.34, "alpha": 0.2},
-        "cql": {**ALGOS["cql"], "test_success_rate": 0.1},
-    }
+    algos = {"td3bc": {**ALGOS["td3bc"], "alpha": 0.2}}
     shapes = {"reward": exponential, "error": linear}
     claims = run(tmp_path, algos=algos, rates={0.2: 0.5, 2.5: 0.7}, shapes=shapes)
-    assert len(claims) == 4
+    assert len(claims) == 2
     assert all(c.holds is False for c in claims), [c for c in claims if c.holds is not False]
-    assert "metric 0.340" in success(claims, "td3bc").measured
     assert "selected 2.5, used 0.2" in claim_with(claims, "arg-max").measured
     assert claim_with(claims, "roughly linear").measured == "error: linear, reward: exponential"
-
-
-@pytest.mark.parametrize(
-    ("rate", "holds"),
-    [(0.36, True), (0.4, True), (0.9, True), (0.34, False), (0.0, False)],
-)
-def test_success_is_compared_with_the_humans_minus_5_points(tmp_path, rate, holds):
-    claims = run(tmp_path, algos={"td3bc": {"test_success_rate": rate}})
-    (claim,) = claims
-    assert claim.holds is holds
-    assert f"metric {rate:.3f}" in claim.measured
-    assert "simulator nan" in claim.measured
-
-
-def test_success_without_a_human_rate_does_not_hold(tmp_path):
-    (claim,) = run(tmp_path, human=None, algos={"td3bc": {"test_success_rate": 0.5}})
-    assert claim.holds is not True
-    assert "humans (recorded) nan" in claim.measured
 
 
 def test_alpha_ties_select_the_first_in_grid_order(tmp_path):
@@ -157,5 +131,103 @@ def test_adaptation_without_a_best_fit_is_undecided(tmp_path, monkeypatch):
 
 
 def test_no_optional_claims_without_their_tables(tmp_path):
-    claims = run(tmp_path)
-    assert [c.claim.split(" ")[1] for c in claims] == ["agent's", "agent's"]
+    assert run(tmp_path) == []
+    assert "human - 5" not in str(run(tmp_path / "b", shapes={"reward": linear}))
+
+
+# ---------------------------------------------------------------------- outcome claims (issue 18)
+N_SHOTS = 40
+
+
+def policy_rows(split, policy, kind, outcomes):
+    """``policy_shots`` rows: ``outcomes`` is one 0/1 vector per seed."""
+    frames = []
+    for seed, pot in enumerate(outcomes):
+        pot = np.asarray(pot, bool)
+        frames.append(pd.DataFrame({
+            "split": split, "policy": policy, "kind": kind, "seed": seed,
+            "shot": np.arange(len(pot)), "participant": np.arange(len(pot)) % 4,
+            "theta_hit": 105.0, "force_hit": 0.1, "strike_speed": 1.5, "aim_deg": 104.5,
+            "angle_error_deg": np.where(pot, 0.2, 2.0), "simulator_success": pot,
+            "metric_success": True, "hard_success": False,
+        }))  # fmt: skip
+    return pd.concat(frames, ignore_index=True)
+
+
+def flipped(base, up=(), down=()):
+    """``base`` with the shots ``up`` set to 1 and ``down`` set to 0."""
+    out = np.array(base, bool)
+    out[list(up)] = True
+    out[list(down)] = False
+    return out
+
+
+def outcome_tables(agent_seeds, split="shot"):
+    """Constant pots the even shots, BC (2 seeds) the first 10 / 12, humans the first 20."""
+    constant = np.arange(N_SHOTS) % 2 == 0
+    bc = [np.arange(N_SHOTS) < 10, np.arange(N_SHOTS) < 12]
+    frames = [
+        policy_rows(split, "constant", "baseline", [constant]),
+        policy_rows(split, "bc_linear", "baseline", [np.arange(N_SHOTS) < 5]),
+        policy_rows(split, "bc_mlp", "baseline", bc),
+        policy_rows(split, "human", "human", [np.arange(N_SHOTS) < 20]),
+        policy_rows(split, "geometric_aim", "baseline", [np.ones(N_SHOTS, bool)]),
+        policy_rows(split, "td3bc", "agent", agent_seeds),
+    ]
+    return pd.concat(frames, ignore_index=True)
+
+
+def outcome_claims(tmp_path, shots):
+    claims = claims_of(tmp_path, NAME, {"summary": summary(0.4, {}), "policy_shots": shots})
+    return claim_with(claims, "best constant"), claim_with(claims, "behaviour cloning")
+
+
+def test_an_agent_that_pots_every_shot_beats_the_constant_and_bc(tmp_path):
+    everything = np.ones(N_SHOTS, bool)
+    almost = flipped(everything, down=[39])
+    constant, bc = outcome_claims(tmp_path, outcome_tables([everything, almost]))
+    assert constant.holds is True and bc.holds is True
+    # constant pots 20/40; the agent 40 and 39: difference (0.5 + 0.475) / 2 = 0.4875
+    assert "td3bc 0.988" in constant.measured and "constant 0.500" in constant.measured
+    assert "difference +0.487" in constant.measured or "difference +0.488" in constant.measured
+    # the better BC is the MLP (11/40 on average): paired by seed, 1 - 10/40 and 39/40 - 12/40
+    assert "vs bc_mlp 0.275" in bc.measured
+    assert "difference +0.713" in bc.measured
+    assert "offline RL beats BC here" in bc.measured
+    assert "humans: human 0.500" in constant.measured
+    assert "ceiling: geometric_aim 1.000" in constant.measured
+    assert "split by shot" in constant.claim
+
+
+def test_an_agent_that_copies_bc_does_not_beat_it(tmp_path):
+    bc_like = [np.arange(N_SHOTS) < 10, np.arange(N_SHOTS) < 12]
+    constant, bc = outcome_claims(tmp_path, outcome_tables(bc_like))
+    assert constant.holds is False  # 0.275 against 0.5
+    assert bc.holds is False
+    assert "difference +0.000" in bc.measured
+    assert "offline RL does not beat BC here" in bc.measured
+
+
+def test_a_gain_inside_the_seed_noise_does_not_count(tmp_path):
+    # seed 0 pots everything, seed 1 only the constant's shots: the mean gain over the constant
+    # (+0.25) is positive on every shot-level reading, but the two seeds disagree.
+    constant = np.arange(N_SHOTS) % 2 == 0
+    agents = [np.ones(N_SHOTS, bool), constant]
+    claim, _ = outcome_claims(tmp_path, outcome_tables(agents))
+    assert "difference +0.250" in claim.measured
+    assert claim.holds is False  # the 95 % interval over 2 seeds (t = 12.7) spans 0
+
+
+def test_one_seed_leaves_the_comparison_undecided(tmp_path):
+    claim, bc = outcome_claims(tmp_path, outcome_tables([np.ones(N_SHOTS, bool)]))
+    assert claim.holds is None and bc.holds is None
+    assert "(1 seeds, 40 shots)" in claim.measured
+
+
+def test_outcome_claims_are_made_per_split(tmp_path):
+    two = [np.ones(N_SHOTS, bool), np.ones(N_SHOTS, bool)]
+    shots = pd.concat([outcome_tables(two, "shot"), outcome_tables(two, "participant")])
+    claims = claims_of(tmp_path, NAME, {"summary": summary(0.4, {}), "policy_shots": shots})
+    assert len(claim_with(claims, "best constant", "split by participant").measured) > 0
+    assert len(claim_with(claims, "behaviour cloning", "split by shot").measured) > 0
+    assert len(claims) == 4

@@ -264,6 +264,34 @@ def test_quick_run_end_to_end(tmp_path):
     assert [v["alpha"] for v in summary["td3bc_alpha_validation"]] == [0.2, 2.5]
     # the humans' recorded actions, executed in the simulator, mostly reproduce their outcomes
     assert (human["simulator_success"] == human["success"]).mean() > 0.8
+    # issue 18: every baseline, the humans and every agent seed on both splits' test shots
+    shots = results.table("policy_shots")
+    expected_policies = {"constant", "uniform_random", "bc_linear", "bc_mlp", "copy_state"}
+    expected_policies |= {"geometric_aim", "human", "td3bc", "cql"}
+    for split in ("shot", "participant"):
+        part = shots[shots["split"] == split]
+        assert set(part["policy"]) == expected_policies
+        n_test = part[part["policy"] == "human"]["shot"].nunique()
+        for policy, rows in part.groupby("policy"):
+            seeds = 2 if policy in ("td3bc", "cql", "bc_mlp", "uniform_random") else 1
+            assert rows["seed"].nunique() == seeds, policy
+            assert len(rows) == seeds * n_test, policy
+        stats = summary["policies"][split]
+        assert stats["human"]["pot_rate"] == pytest.approx(
+            part.query("policy == 'human'")["simulator_success"].mean()
+        )
+        assert stats["uniform_random"]["pot_rate"] < stats["geometric_aim"]["pot_rate"]
+        assert set(summary["comparisons"][split]["td3bc"]) == expected_policies - {"td3bc", "cql"}
+    # the split by participant holds out whole people; the split by shot keeps them all
+    test_people = set(shots.query("split == 'participant'")["participant"])
+    assert len(test_people) == 1  # 20 % of 4 participants
+    assert set(shots.query("split == 'shot'")["participant"]) == {0, 1, 2, 3}
+    # the primary metric is the simulator pot rate: the agent table agrees with policy_shots
+    first = shots.query("split == 'shot' and policy == 'td3bc' and seed == 0")
+    assert first["simulator_success"].mean() == pytest.approx(
+        summary["algorithms"]["td3bc"]["simulator_success_rate"]
+    )
+    assert "baselines.png" in names
 
 
 @pytest.mark.slow

@@ -1,7 +1,25 @@
 """Figures, ``summary.json`` and claims of ``pool-offline-rl``, from the saved tables only.
 
+**The criterion** (issue 18). The primary metric is the shot simulator's pot rate of each
+policy executed from the held-out states (table ``policy_shots``, column
+``simulator_success``), with the angular error to the geometric aim beside it; the report's
+action-only metric (``metric_success``) is secondary. For a policy trained with several seeds,
+the per-shot outcome :math:`p_i` is first averaged over seeds. Intervals are 95 %:
+
+* *over shots*: the t interval of the mean of :math:`p_i` (test-shot sampling; degenerate,
+  zero width, when every shot has the same value);
+* *over seeds*: the t interval of the per-seed rates (training variability; needs 2 seeds).
+
+A paired comparison of agent A with baseline B uses the per-shot differences
+:math:`p^A_i - p^B_i` on the same test shots (interval over shots) and the per-seed
+differences of the rates (paired by seed when both were trained with the same seeds,
+otherwise against B's mean; interval over seeds). "A beats B" holds iff *both* intervals lie
+above 0; it is undecided with fewer than 2 seeds.
+
 Figures (names under ``figures/``; report numbers in brackets):
 
+* ``baselines.png``: pot rate and angular error of every agent and baseline, with 95 %
+  intervals, per split (the figure to read first);
 * ``losses_<algo>.png``: actor and critic losses over training [5.1, 5.3, 5.5];
 * ``actions_<algo>.png``: cue angle and force at the hit, agent vs human, with the ranges
   [5.2, 5.4, 5.6];
@@ -29,6 +47,11 @@ from neurorl.pool.analysis import ADAPTATION_MODELS
 from neurorl.runner.registry import Claim
 from neurorl.runner.results import ResultsDir
 
+PRIMARY = "simulator_success"
+"""The primary per-shot outcome: the target ball pocketed in the shot simulator."""
+BC_BASELINES = ("bc_linear", "bc_mlp")
+"""Behaviour cloning baselines; an agent is compared with the better of them (per split)."""
+
 SUMMARY_METRICS = (
     "test_success_rate",
     "hard_range_success_rate",
@@ -50,6 +73,143 @@ def _table(results: ResultsDir, name: str) -> pd.DataFrame | None:
     return results.table(name) if name in results.tables() else None
 
 
+def mean_interval(values: Any, level: float = 0.95) -> tuple[float, float, float]:
+    """``(mean, lo, hi)``: the t interval of the mean of ``values`` (nan bounds with < 2 values)."""
+    from scipy import stats
+
+    x = np.asarray(values, float)
+    if x.size == 0:
+        return math.nan, math.nan, math.nan
+    mean = float(x.mean())
+    if x.size < 2:
+        return mean, math.nan, math.nan
+    half = float(stats.t.ppf(0.5 + level / 2, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    return mean, mean - half, mean + half
+
+
+def _per_shot(part: pd.DataFrame, column: str) -> pd.Series:
+    """Per test shot, the mean of ``column`` over the policy's seeds (index: shot)."""
+    return part.groupby("shot")[column].mean().astype(float)
+
+
+def _per_seed(part: pd.DataFrame, column: str) -> pd.Series:
+    """Per seed, the mean of ``column`` over the test shots (index: seed)."""
+    return part.groupby("seed")[column].mean().astype(float)
+
+
+def _clip(mean: float, lo: float, hi: float) -> tuple[float, float, float]:
+    """A rate's interval cut to [0, 1] (nan stays nan)."""
+    return (
+        mean,
+        max(lo, 0.0) if math.isfinite(lo) else lo,
+        min(hi, 1.0) if math.isfinite(hi) else hi,
+    )
+
+
+def _json_value(value: Any) -> Any:
+    """Map NaN to None and numpy scalars to Python, so that ``summary.json`` is strict JSON."""
+    if isinstance(value, (float, np.floating)):
+        return None if not math.isfinite(float(value)) else float(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def policy_statistics(shots: pd.DataFrame) -> pd.DataFrame:
+    """One row per (split, policy): pot rate, angular error and the secondary metric, with CIs.
+
+    Columns: split, policy, kind, n_seeds, n_shots, pot_rate, pot_lo, pot_hi (over shots),
+    pot_seed_lo, pot_seed_hi (over seeds), angle_error_deg, angle_error_lo, angle_error_hi,
+    metric_success_rate (action-only, secondary).
+    """
+    rows = []
+    for (split, policy), part in shots.groupby(["split", "policy"], sort=False):
+        pot, lo, hi = _clip(*mean_interval(_per_shot(part, PRIMARY)))
+        _, seed_lo, seed_hi = _clip(*mean_interval(_per_seed(part, PRIMARY)))
+        err, err_lo, err_hi = mean_interval(_per_shot(part, "angle_error_deg"))
+        rows.append(
+            {
+                "split": str(split),
+                "policy": str(policy),
+                "kind": str(part["kind"].iloc[0]),
+                "n_seeds": int(part["seed"].nunique()),
+                "n_shots": int(part["shot"].nunique()),
+                "pot_rate": pot,
+                "pot_lo": lo,
+                "pot_hi": hi,
+                "pot_seed_lo": seed_lo,
+                "pot_seed_hi": seed_hi,
+                "angle_error_deg": err,
+                "angle_error_lo": err_lo,
+                "angle_error_hi": err_hi,
+                "metric_success_rate": float(part["metric_success"].mean()),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def paired_difference(agent: pd.DataFrame, baseline: pd.DataFrame) -> dict[str, float]:
+    """Agent minus baseline in pot rate on the same test shots (module docstring).
+
+    Both frames hold ``policy_shots`` rows of one split. Returns diff, shot_lo, shot_hi,
+    seed_lo, seed_hi, n_seeds, n_shots.
+
+    Raises:
+        ValueError: the two policies were not scored on the same test shots.
+    """
+    a, b = _per_shot(agent, PRIMARY), _per_shot(baseline, PRIMARY)
+    if not a.index.equals(b.index):
+        raise ValueError("paired_difference: agent and baseline were scored on different shots")
+    diff, lo, hi = mean_interval(a - b)
+    seeds_a, seeds_b = _per_seed(agent, PRIMARY), _per_seed(baseline, PRIMARY)
+    if len(seeds_b) > 1 and seeds_b.index.equals(seeds_a.index):
+        per_seed = seeds_a - seeds_b  # both trained with the same seeds: pair them
+    else:
+        per_seed = seeds_a - float(b.mean())
+    _, seed_lo, seed_hi = mean_interval(per_seed)
+    return {
+        "diff": diff,
+        "shot_lo": lo,
+        "shot_hi": hi,
+        "seed_lo": seed_lo,
+        "seed_hi": seed_hi,
+        "n_seeds": float(len(seeds_a)),
+        "n_shots": float(len(a)),
+    }
+
+
+def comparisons(shots: pd.DataFrame) -> pd.DataFrame:
+    """Paired differences of every agent with every baseline and the humans, per split."""
+    rows = []
+    for split, part in shots.groupby("split", sort=False):
+        agents = part[part["kind"] == "agent"]["policy"].unique()
+        others = part[part["kind"] != "agent"]["policy"].unique()
+        for agent in agents:
+            for other in others:
+                values = paired_difference(
+                    part[part["policy"] == agent], part[part["policy"] == other]
+                )
+                rows.append(
+                    {"split": str(split), "agent": str(agent), "baseline": str(other)} | values
+                )
+    return pd.DataFrame(rows)
+
+
+def beats(row: dict[str, Any] | pd.Series) -> bool | None:
+    """Whether both 95 % intervals of a paired difference lie above 0 (None: < 2 seeds)."""
+    if row["n_seeds"] < 2 or not (math.isfinite(row["seed_lo"]) and math.isfinite(row["shot_lo"])):
+        return None
+    return bool(row["shot_lo"] > 0 and row["seed_lo"] > 0)
+
+
+def best_bc(stats: pd.DataFrame, split: str) -> str | None:
+    """The behaviour-cloning baseline with the higher pot rate in ``split`` (None: none run)."""
+    part = stats[(stats["split"] == split) & stats["policy"].isin(BC_BASELINES)]
+    if part.empty:
+        return None
+    return str(part.sort_values("pot_rate", ascending=False, kind="stable")["policy"].iloc[0])
+
+
 def summary(results: ResultsDir) -> dict[str, Any]:
     """``summary.json``: per algorithm the rates and OPE estimates; the human rate once."""
     table = results.table("summary")
@@ -62,10 +222,11 @@ def summary(results: ResultsDir) -> dict[str, Any]:
             out["algorithms"][str(source)] = values
     crit = _table(results, "criterion")
     if crit is not None:
-        row = crit.iloc[0]
+        row = primary_criterion(crit)
         out["success_range_deg"] = [float(row.range_lo), float(row.range_hi)]
         out["hard_range_deg"] = [float(row.hard_lo), float(row.hard_hi)]
         out["force_threshold"] = float(row.force_threshold)
+    out |= outcome_summary(results)
     selection = _table(results, "td3bc_alpha_selection")
     if selection is not None and not selection.empty:
         out["td3bc_alpha_validation"] = [
@@ -87,6 +248,37 @@ def summary(results: ResultsDir) -> dict[str, Any]:
             }
             for r in fits.to_dict("records")
         ]
+    return out
+
+
+def primary_criterion(crit: pd.DataFrame) -> pd.Series:
+    """The criterion row of the primary split (the first row written, the first split's)."""
+    return crit.iloc[0]
+
+
+def outcome_summary(results: ResultsDir) -> dict[str, Any]:
+    """``summary.json``'s ``policies`` and ``comparisons`` (primary metric first), per split."""
+    shots = _table(results, "policy_shots")
+    if shots is None or shots.empty:
+        return {}
+    stats = policy_statistics(shots)
+    pairs = comparisons(shots)
+    out: dict[str, Any] = {
+        "primary_metric": "simulator pot rate of the policy executed from each held-out state",
+        "secondary_metric": "action-only success (cue angle in range, force above threshold)",
+        "policies": {},
+        "comparisons": {},
+    }
+    for row in stats.to_dict("records"):
+        values = {k: _json_value(v) for k, v in row.items() if k not in ("split", "policy")}
+        out["policies"].setdefault(row["split"], {})[row["policy"]] = values
+    for row in pairs.to_dict("records"):
+        values = {
+            k: _json_value(v) for k, v in row.items() if k not in ("split", "agent", "baseline")
+        }
+        values["agent_beats_baseline"] = beats({str(k): v for k, v in row.items()})
+        split_pairs = out["comparisons"].setdefault(row["split"], {})
+        split_pairs.setdefault(row["agent"], {})[row["baseline"]] = values
     return out
 
 
@@ -115,12 +307,15 @@ def plot(results: ResultsDir) -> list[Path]:
     paths: list[Path] = []
     losses = _table(results, "losses")
     shots = _table(results, "agent_shots")
-    crit = results.table("criterion").iloc[0]
+    crit = primary_criterion(results.table("criterion"))
     if losses is not None:
         paths += [plot_losses(part, str(algo), out) for algo, part in losses.groupby("algo")]
     if shots is not None:
         paths += [plot_actions(part, str(algo), crit, out) for algo, part in shots.groupby("algo")]
     paths.append(plot_success(results.table("summary"), out))
+    policy_shots = _table(results, "policy_shots")
+    if policy_shots is not None and not policy_shots.empty:
+        paths.append(plot_baselines(policy_statistics(policy_shots), out))
     evaluations = _table(results, "training_eval")
     if evaluations is not None:
         paths += plot_training(evaluations, results.table("human_shots"), out)
@@ -136,6 +331,62 @@ def plot(results: ResultsDir) -> list[Path]:
     if fits is not None:
         paths.append(plot_adaptation(results.table("adaptation"), fits, out))
     return paths
+
+
+POLICY_ORDER = (
+    "geometric_aim",
+    "constant",
+    "td3bc",
+    "cql",
+    "bc_mlp",
+    "bc_linear",
+    "human",
+    "copy_state",
+    "uniform_random",
+)
+"""Order of the bars in ``baselines.png`` (others after)."""
+
+
+def plot_baselines(stats: pd.DataFrame, out: Path) -> Path:
+    """Pot rate (primary) and angular error of every policy with 95 % intervals, per split."""
+    plt = _pyplot()
+    splits = list(stats["split"].unique())
+    fig, axes = plt.subplots(len(splits), 2, figsize=(11, 3.6 * len(splits)), squeeze=False)
+    colours = {"agent": "tab:blue", "baseline": "tab:gray", "human": "tab:green"}
+    for row, split in enumerate(splits):
+        part = stats[stats["split"] == split].copy()
+        rank = {p: i for i, p in enumerate(POLICY_ORDER)}
+        part["order"] = [rank.get(p, len(rank)) for p in part["policy"]]
+        part = part.sort_values("order", kind="stable")
+        y = np.arange(len(part))
+        for ax, (col, lo, hi, label) in zip(
+            axes[row],
+            (
+                ("pot_rate", "pot_lo", "pot_hi", "simulator pot rate (primary)"),
+                ("angle_error_deg", "angle_error_lo", "angle_error_hi", "|aim error| (deg)"),
+            ),
+            strict=True,
+        ):
+            err = np.vstack([part[col] - part[lo], part[hi] - part[col]])
+            ax.barh(
+                y,
+                part[col],
+                xerr=np.nan_to_num(err),
+                color=[colours.get(k, "tab:gray") for k in part["kind"]],
+                capsize=3,
+            )
+            ax.set_yticks(
+                y,
+                [
+                    f"{p} ({n} seed{'s' * (n > 1)})"
+                    for p, n in zip(part["policy"], part["n_seeds"], strict=True)
+                ],
+            )
+            ax.invert_yaxis()
+            ax.set(xlabel=label, title=f"split by {split}: {int(part['n_shots'].max())} test shots")
+        axes[row][0].set_xlim(0, 1.05)
+    fig.tight_layout()
+    return _save(fig, out / "baselines.png")
 
 
 def plot_losses(losses: pd.DataFrame, algo: str, out: Path) -> Path:
@@ -382,23 +633,9 @@ def _save(fig: Any, path: Path) -> Path:
 
 
 def claims(results: ResultsDir) -> list[Claim]:
-    """The report's findings checked on the saved summary."""
+    """The report's findings checked on the saved tables, against the baselines (issue 18)."""
     data = summary(results)
-    human = data.get("human_test_success_rate", math.nan)
-    out = []
-    for algo, values in data["algorithms"].items():
-        rate, sim = (
-            values.get("test_success_rate", math.nan),
-            values.get("simulator_success_rate", math.nan),
-        )
-        out.append(
-            Claim(
-                "The agent's test success is similar to the humans' (Fig. 5.7, about 40 %)",
-                f"{algo}: metric {rate:.3f}, simulator {sim:.3f}; humans (recorded) {human:.3f}",
-                bool(rate >= human - 0.05),
-                "success_test.png",
-            )
-        )
+    out = outcome_claims(results)
     validation = data.get("td3bc_alpha_validation")
     if validation:
         used = data["algorithms"].get("td3bc", {}).get("alpha", math.nan)
@@ -425,4 +662,74 @@ def claims(results: ResultsDir) -> list[Claim]:
                 "adaptation.png",
             )
         )
+    return out
+
+
+def _rate(stats: pd.DataFrame, split: str, policy: str) -> str:
+    row = stats[(stats["split"] == split) & (stats["policy"] == policy)]
+    if row.empty:
+        return f"{policy} not run"
+    r = row.iloc[0]
+    return f"{policy} {r.pot_rate:.3f} [{r.pot_lo:.3f}, {r.pot_hi:.3f}]"
+
+
+def _difference(pair: dict[str, Any]) -> str:
+    return (
+        f"difference {pair['diff']:+.3f}, 95 % CI over seeds [{pair['seed_lo']:+.3f}, "
+        f"{pair['seed_hi']:+.3f}], over shots [{pair['shot_lo']:+.3f}, {pair['shot_hi']:+.3f}] "
+        f"({int(pair['n_seeds'])} seeds, {int(pair['n_shots'])} shots)"
+    )
+
+
+CLAIM_CONSTANT = (
+    "Offline RL ({algo}) solves the shot (report Figs 5.5-5.7: 'the task is solved'), i.e. "
+    "pots more held-out shots than the best constant action; split by {split}; criterion: "
+    "simulator pot rate, paired 95 % intervals over seeds and over shots above 0"
+)
+CLAIM_BC = (
+    "Offline RL ({algo}) adds to imitation: it pots more held-out shots than behaviour cloning "
+    "(report ch. 5, the agent 'surpassed' the humans it learned from); split by {split}; "
+    "criterion: simulator pot rate against the better BC baseline, paired 95 % intervals over "
+    "seeds and over shots above 0"
+)
+
+
+def outcome_claims(results: ResultsDir) -> list[Claim]:
+    """Per split and agent: against the best constant and against BC, in simulator pot rate."""
+    shots = _table(results, "policy_shots")
+    if shots is None or shots.empty:
+        return []
+    stats, pairs = policy_statistics(shots), comparisons(shots)
+    out = []
+    for (split_key, agent_key), part in pairs.groupby(["split", "agent"], sort=False):
+        split, agent = str(split_key), str(agent_key)
+        by_baseline: dict[str, dict[str, Any]] = {
+            str(r["baseline"]): {str(k): v for k, v in r.items()} for r in part.to_dict("records")
+        }
+        reference = f"; humans: {_rate(stats, split, 'human')}, ceiling: {_rate(stats, split, 'geometric_aim')}"
+        if "constant" in by_baseline:
+            pair = by_baseline["constant"]
+            out.append(
+                Claim(
+                    CLAIM_CONSTANT.format(algo=agent, split=split),
+                    f"{_rate(stats, split, agent)} vs {_rate(stats, split, 'constant')}: "
+                    f"{_difference(pair)}{reference}",
+                    beats(pair),
+                    "baselines.png",
+                )
+            )
+        bc = best_bc(stats, split)
+        if bc is not None and bc in by_baseline:
+            pair = by_baseline[bc]
+            verdict = beats(pair)
+            words = {True: "beats BC", False: "does not beat BC", None: "undecided"}[verdict]
+            out.append(
+                Claim(
+                    CLAIM_BC.format(algo=agent, split=split),
+                    f"{_rate(stats, split, agent)} vs {_rate(stats, split, bc)}: "
+                    f"{_difference(pair)}: offline RL {words} here",
+                    verdict,
+                    "baselines.png",
+                )
+            )
     return out

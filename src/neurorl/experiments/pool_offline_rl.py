@@ -60,11 +60,22 @@ TD3+BC uses the paper's alpha = 2.5 without selection here (a 4-value selection 
 
 
 def units(config: PoolOfflineRLConfig) -> list[Unit]:
-    """The human reference, one unit per algorithm, and the adaptation continuation."""
-    out = [Unit.of(part="human")]
-    out += [Unit.of(part="agent", algo=a) for a in config.algorithms]
-    if config.adaptation_algo != "none":
-        out.append(Unit.of(part="adaptation", algo=config.adaptation_algo))
+    """Per split: the humans, the baselines and the agents, one unit per seed; then adaptation.
+
+    The first split of ``config.splits`` is the *primary* one: its first-seed units also write
+    the report's tables (losses, training curve, actions, OPE, ``human_shots``).
+    """
+    out: list[Unit] = []
+    for split in config.splits:
+        out.append(Unit.of(part="human", split=split))
+        out += [Unit.of(part="baselines", split=split, rep=k) for k in range(config.n_seeds)]
+        out += [
+            Unit.of(part="agent", algo=a, split=split, rep=k)
+            for a in config.algorithms
+            for k in range(config.n_seeds)
+        ]
+        if split == config.splits[0] and config.adaptation_algo != "none":
+            out.append(Unit.of(part="adaptation", algo=config.adaptation_algo))
     return out
 
 
@@ -74,15 +85,23 @@ def run_unit(
     """Run one unit; the study is built from the run seed (``seed_seq.entropy``) alone."""
     from neurorl.pool_rl import experiment_parts as parts
     from neurorl.pool_rl.components import build_study
+    from neurorl.pool_rl.outcomes import baseline_tables
 
     run_seed = int(seed_seq.entropy) if isinstance(seed_seq.entropy, int) else 0
-    study = build_study(config, run_seed)
+    key = unit.as_dict()
+    split = str(key.get("split", config.splits[0]))
+    rep = int(key.get("rep", 0))
+    primary = split == config.splits[0] and rep == 0
+    study = build_study(config, run_seed, split)
     unit_seed = int(seed_seq.generate_state(1)[0])
     part = unit["part"]
     if part == "human":
-        return parts.human_tables(config, study)
+        return parts.human_tables(config, study, split, primary=split == config.splits[0])
+    if part == "baselines":
+        return baseline_tables(config, study, split, rep, unit_seed)
     if part == "agent":
-        return parts.agent_tables(config, study, str(unit["algo"]), unit_seed, run_seed)
+        algo = str(unit["algo"])
+        return parts.agent_tables(config, study, algo, unit_seed, run_seed, split, rep, primary)
     if part == "adaptation":
         return parts.adaptation_tables(config, study, str(unit["algo"]), unit_seed, run_seed)
     raise ValueError(f"unknown unit part {part!r} in {unit.unit_id}")
@@ -104,6 +123,9 @@ def _quick(config: PoolOfflineRLConfig) -> PoolOfflineRLConfig:
         adaptation_points=4,
         td3bc_alpha_grid=(0.2, 2.5),
         td3bc_selection_steps=60,
+        n_seeds=2,
+        constant_fit_shots=24,
+        constant_grid=7,
     )
 
 

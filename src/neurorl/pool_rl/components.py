@@ -18,6 +18,7 @@ from neurorl.pool_rl.agent import TrainedAgent, pool_algorithm
 from neurorl.pool_rl.config import PoolOfflineRLConfig
 from neurorl.pool_rl.evaluation import (
     CueColumns,
+    Policy,
     RolloutResult,
     SuccessCriterion,
     fit_success_criterion,
@@ -33,8 +34,11 @@ if TYPE_CHECKING:
 FloatArray = NDArray[np.float64]
 
 
-def build_study(config: PoolOfflineRLConfig, run_seed: int) -> StudyData:
-    """The study of a config (simulated from ``run_seed`` unless ``config.data`` is set)."""
+def build_study(config: PoolOfflineRLConfig, run_seed: int, split: str = "shot") -> StudyData:
+    """The study of a config (simulated from ``run_seed`` unless ``config.data`` is set).
+
+    ``split`` is the unit of the train/test split: ``"shot"`` or ``"participant"``.
+    """
     return study_data(
         config.data,
         config.window,
@@ -43,6 +47,7 @@ def build_study(config: PoolOfflineRLConfig, run_seed: int) -> StudyData:
         config.trials_per_block,
         config.failure_reward,
         run_seed,
+        split,
     )
 
 
@@ -116,8 +121,8 @@ class Evaluator:
         size = min(n_sim, len(windows.success))
         self.sim_subset = np.sort(rng.choice(len(windows.success), size=size, replace=False))
 
-    def rollout(self, agent: TrainedAgent) -> RolloutResult:
-        """The agent's rollouts from every test window's first state."""
+    def rollout(self, agent: Policy) -> RolloutResult:
+        """The rollouts of ``agent`` (or any raw-state policy) from every window's first state."""
         mdp = self.study.mdp
         return rollout_policy(
             agent,
@@ -142,7 +147,7 @@ class Evaluator:
             self.windows.rotation[index],
         )
 
-    def __call__(self, agent: TrainedAgent) -> dict[str, float]:
+    def __call__(self, agent: Policy) -> dict[str, float]:
         """Rates over the test shots (metric, hard) and the simulator subset; mean angles."""
         result = self.rollout(agent)
         theta, force = result.hit_actions[:, 0], result.hit_actions[:, 1]

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 ALGORITHMS = ("td3bc", "cql")
+SPLITS = ("shot", "participant")
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,6 +77,18 @@ class PoolOfflineRLConfig:
     """Test shots executed in the simulator at each evaluation during training (all at the end)."""
     ope_target_sigma: float = 0.1
     """SD (in [-1, 1] action units) of the Gaussian surrogate of the agent used by WIS."""
+    n_seeds: int = 5
+    """Network seeds per algorithm (and per trained or random baseline); the 95 % intervals over
+    seeds come from them (issue 18: at least 5 in the full form)."""
+    splits: tuple[str, ...] = SPLITS
+    """Train/test splits evaluated: ``shot`` (80/20 by shot, stratified by participant and
+    block, the report's) and ``participant`` (20 % of the people held out)."""
+    constant_fit_shots: int = 64
+    """Training windows (seeded subsample) on which the best constant action is fitted."""
+    constant_grid: int = 15
+    """Cue angles tried for the best constant action (5-95 % quantiles of the training hits)."""
+    bc_steps: int = 0
+    """Gradient steps of the MLP behaviour-cloning baseline (0: the experiment's ``steps``)."""
     adaptation_algo: Literal["td3bc", "cql", "none"] = "td3bc"
     """Algorithm of the baseline -> rotation continuation ('none': skip)."""
     adaptation_steps: int = 3000
@@ -98,6 +111,8 @@ class PoolOfflineRLConfig:
             "cql_action_samples",
             "n_eval_shots",
             "adaptation_points",
+            "n_seeds",
+            "constant_fit_shots",
         )
         for name in positive:
             if getattr(self, name) < 1:
@@ -116,8 +131,20 @@ class PoolOfflineRLConfig:
             raise ValueError(
                 f"td3bc_validation_fraction must be in (0, 1), got {self.td3bc_validation_fraction}"
             )
+        self._check_baselines()
         if self.ope_target_sigma <= 0:
             raise ValueError(f"ope_target_sigma must be > 0, got {self.ope_target_sigma}")
+
+    def _check_baselines(self) -> None:
+        bad_split = [s for s in self.splits if s not in SPLITS]
+        if not self.splits or bad_split or len(set(self.splits)) != len(self.splits):
+            raise ValueError(
+                f"splits must be distinct values among {SPLITS} (at least one), got {self.splits}"
+            )
+        if self.constant_grid < 2 or self.bc_steps < 0:
+            raise ValueError(
+                f"need constant_grid >= 2 and bc_steps >= 0, got {self.constant_grid}, {self.bc_steps}"
+            )
 
     @property
     def selects_td3bc_alpha(self) -> bool:

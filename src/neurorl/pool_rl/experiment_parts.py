@@ -40,14 +40,49 @@ FloatArray = NDArray[np.float64]
 
 
 # ---------------------------------------------------------------------- humans
-def human_tables(config: PoolOfflineRLConfig, study: StudyData) -> dict[str, pd.DataFrame]:
-    """The humans on the test shots (recorded, metric, simulator), the criterion, their curves."""
+def human_tables(
+    config: PoolOfflineRLConfig, study: StudyData, split: str = "shot", primary: bool = True
+) -> dict[str, pd.DataFrame]:
+    """The humans on the test shots (recorded, metric, simulator), the criterion, their curves.
+
+    Every split gets its ``policy_shots`` rows (policy ``human``) and its criterion row; the
+    report's tables (``human_shots``, the human ``summary`` rows, the adaptation curves) come
+    from the ``primary`` split only.
+    """
+    from neurorl.pool_rl.outcomes import shot_rows
+
     crit = criterion(config, study)
     test = WindowArrays.of(select(study.dataset, "test", unperturbed=True))
     cue = CueColumns.from_names(study.dataset.observation_names)
     n = hit_step(study)
     theta, force = test.actions[:, n, 0], test.actions[:, n, 1]
     speed = recorded_speeds(test, cue, study.sample_rate)[:, n]
+    simulated = simulate(study.layout, theta, speed, test.rotation)
+    labels: dict[str, str | int] = {"split": split, "policy": "human", "kind": "human", "seed": 0}
+    policy = shot_rows(
+        study, test, crit, test.observations[:, n], theta, force, speed, simulated, labels
+    )
+    recorded = pd.DataFrame(
+        {"split": split, "shot": np.arange(len(theta)), "recorded_success": test.success}
+    )
+    crit_table = pd.DataFrame(
+        [
+            {
+                "split": split,
+                "range_lo": crit.angle_range[0],
+                "range_hi": crit.angle_range[1],
+                "hard_lo": crit.hard_range[0],
+                "hard_hi": crit.hard_range[1],
+                "force_threshold": crit.force_threshold,
+                "ghost_ball_angle": study.layout.ghost_ball_angle(),
+                "n_test_shots": len(theta),
+                "n_test_participants": len(np.unique(test.participant)),
+            }
+        ]
+    )
+    out = {"policy_shots": policy, "human_recorded": recorded, "criterion": crit_table}
+    if not primary:
+        return out
     shots = pd.DataFrame(
         {
             "shot": np.arange(len(theta)),
@@ -60,7 +95,7 @@ def human_tables(config: PoolOfflineRLConfig, study: StudyData) -> dict[str, pd.
             "success": test.success,
             "metric_success": crit.success(theta, force),
             "hard_success": crit.success(theta, force, hard=True),
-            "simulator_success": simulate(study.layout, theta, speed, test.rotation),
+            "simulator_success": simulated,
         }
     )
     summary = pd.DataFrame(
@@ -73,24 +108,7 @@ def human_tables(config: PoolOfflineRLConfig, study: StudyData) -> dict[str, pd.
         ],
         columns=["source", "metric", "value"],
     )
-    crit_table = pd.DataFrame(
-        [
-            {
-                "range_lo": crit.angle_range[0],
-                "range_hi": crit.angle_range[1],
-                "hard_lo": crit.hard_range[0],
-                "hard_hi": crit.hard_range[1],
-                "force_threshold": crit.force_threshold,
-                "ghost_ball_angle": study.layout.ghost_ball_angle(),
-            }
-        ]
-    )
-    return {
-        "human_shots": shots,
-        "summary": summary,
-        "criterion": crit_table,
-        "adaptation": human_curves(study),
-    }
+    return out | {"human_shots": shots, "summary": summary, "adaptation": human_curves(study)}
 
 
 def human_curves(study: StudyData) -> pd.DataFrame:
@@ -117,14 +135,25 @@ def with_selected_alpha(
 
 
 def agent_tables(
-    config: PoolOfflineRLConfig, study: StudyData, algo: str, seed: int, run_seed: int = 0
+    config: PoolOfflineRLConfig,
+    study: StudyData,
+    algo: str,
+    seed: int,
+    run_seed: int = 0,
+    split: str = "shot",
+    rep: int = 0,
+    primary: bool = True,
 ) -> dict[str, pd.DataFrame]:
     """Train one algorithm on the unperturbed training shots; evaluate on the test shots.
 
     For TD3+BC, alpha is first selected on validation shots held out of the training split
     (:mod:`neurorl.pool_rl.selection`, seeded from ``run_seed``); the agent is then trained on the
-    whole training split with it and evaluated once on the test split.
+    whole training split with it and evaluated once on the test split. Every unit writes its
+    ``policy_shots`` rows (seed ``rep``); the ``primary`` one (first split, first seed) also the
+    report's tables: losses, training curve, actions, rollouts, OPE and ``summary`` rows.
     """
+    from neurorl.pool_rl.outcomes import rollout_rows as outcome_rows
+
     config, selection = with_selected_alpha(config, study, algo, run_seed)
     train_ds = select(study.dataset, "train", unperturbed=True)
     test_ds = select(study.dataset, "test", unperturbed=True)
@@ -136,11 +165,15 @@ def agent_tables(
         agent.algorithm,
         sampler,
         schedule(config, config.steps, config.eval_every),
-        lambda step: evaluator(agent),
+        (lambda step: evaluator(agent)) if primary else None,
     )
     result = evaluator.rollout(agent)
+    labels: dict[str, str | int] = {"split": split, "policy": algo, "kind": "agent", "seed": rep}
+    policy = outcome_rows(evaluator, result, labels)
+    if not primary:
+        return {"policy_shots": policy}
     theta, force = result.hit_actions[:, 0], result.hit_actions[:, 1]
-    sim = evaluator.simulator(result)
+    sim = policy["simulator_success"].to_numpy()
     n = hit_step(study)
     shots = pd.DataFrame(
         {
@@ -172,6 +205,7 @@ def agent_tables(
     )
     extra = {} if selection is None else {"td3bc_alpha_selection": selection}
     return extra | {
+        "policy_shots": policy,
         "losses": losses.assign(algo=algo),
         "training_eval": evaluations.assign(algo=algo),
         "agent_shots": shots,

@@ -116,14 +116,14 @@ def validation_success(
     return float(hits.mean())
 
 
-_CACHE: dict[tuple[Any, int], AlphaSelection] = {}
+_CACHE: dict[tuple[Any, int, str], AlphaSelection] = {}
 
 
 def select_td3bc_alpha(
     config: PoolOfflineRLConfig, study: StudyData, run_seed: int
 ) -> AlphaSelection:
     """Select ``td3bc_alpha`` from ``config.td3bc_alpha_grid`` on held-out training shots."""
-    key = (config, run_seed)
+    key = (config, run_seed, study.mdp.split_unit)  # each split selects on its own training shots
     if key in _CACHE:
         return _CACHE[key]
     training = select(study.dataset, "train", unperturbed=True)
@@ -148,6 +148,7 @@ def select_td3bc_alpha(
     table = pd.DataFrame(rows)
     best = int(np.argmax(table["validation_success_rate"].to_numpy()))  # first max on ties
     out = AlphaSelection(float(table["alpha"].iloc[best]), table, tuple(shot_keys(validation)))
-    _CACHE.clear()  # one selection in memory
+    if len(_CACHE) >= 2:  # two selections in memory (one per split unit)
+        _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = out
     return out

@@ -3,7 +3,7 @@
 The recordings are either simulated (``neurorl.pool.participants``: the 40-participant,
 10-block, 5-degree-rotation study) or read from a directory of real recordings in the layout of
 :mod:`neurorl.pool.dataset`. The MDP comes from :func:`neurorl.pool.mdp.build_mdp` (80/20 split
-by shot, stratified by participant and block). The layout used to execute actions in the shot
+by shot, stratified by participant and block; or by participant, whole people held out). The layout used to execute actions in the shot
 simulator is read off the mean recorded first state (ball positions, the pocket nearest
 ``cornerpos``; :func:`neurorl.pool.mdp.layout_from_observation`).
 """
@@ -126,6 +126,7 @@ class StudyData:
 
 
 _CACHE: dict[tuple[Any, ...], StudyData] = {}
+_RECORDINGS: dict[tuple[Any, ...], Recordings] = {}
 
 
 def window_sizes(window: int) -> tuple[int, int]:
@@ -144,21 +145,42 @@ def study_data(
     trials_per_block: int,
     failure_reward: float,
     seed: int,
+    split_unit: str = "shot",
 ) -> StudyData:
-    """Build (or reuse within this process) the study data; deterministic in the arguments."""
-    key = (data_dir, window, dims, n_participants, trials_per_block, failure_reward, seed)
+    """Build (or reuse within this process) the study data; deterministic in the arguments.
+
+    ``split_unit`` is ``"shot"`` (80/20 by shot, stratified by participant and block, as in the
+    report) or ``"participant"`` (20 % of the people held out); the split is seeded by ``seed``.
+    """
+    if split_unit not in ("shot", "participant"):
+        raise ValueError(f"split_unit must be 'shot' or 'participant', got {split_unit!r}")
+    key = (
+        data_dir,
+        window,
+        dims,
+        n_participants,
+        trials_per_block,
+        failure_reward,
+        seed,
+        split_unit,
+    )
     if key in _CACHE:
         return _CACHE[key]
     if dims not in (2, 3):
         raise ValueError(f"dims must be 2 or 3, got {dims}")
     n_before, n_after = window_sizes(window)
-    recordings = load_or_simulate(data_dir, n_participants, trials_per_block, seed)
+    rec_key = (data_dir, n_participants, trials_per_block, seed)
+    if rec_key not in _RECORDINGS:  # both split units share one simulated study
+        _RECORDINGS.clear()
+        _RECORDINGS[rec_key] = load_or_simulate(data_dir, n_participants, trials_per_block, seed)
+    recordings = _RECORDINGS[rec_key]
     mdp = MDPConfig(
         n_before=n_before,
         n_after=n_after,
         planar=dims == 2,
         failure_reward=failure_reward,
         seed=seed,
+        split_unit="participant" if split_unit == "participant" else "shot",
     )
     dataset, _ = build_mdp(recordings, mdp)
     first_states = np.concatenate([ep.observations[:1] for ep in dataset.episodes]).astype(float)
@@ -166,6 +188,7 @@ def study_data(
     if not math.isfinite(layout.ghost_ball_angle()):
         raise ValueError("the recorded layout has no finite aim angle")
     out = StudyData(dataset, recordings.sample_rate, mdp, layout, recordings)
-    _CACHE.clear()  # keep one study in memory
+    if len(_CACHE) >= 2:  # keep two studies in memory (one per split unit)
+        _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = out
     return out
