@@ -5,7 +5,6 @@ import json
 import math
 
 import numpy as np
-import pandas as pd
 import pytest
 import torch
 
@@ -295,18 +294,33 @@ def test_quick_run_end_to_end(tmp_path):
 
 
 @pytest.mark.slow
-def test_simulated_study_agent_matches_humans(tmp_path):
+def test_simulated_study_agents_against_the_baselines(tmp_path):
+    """The default run (5 seeds, both splits): the claims as they hold against the baselines.
+
+    On the study's single layout a constant action is optimal: the best constant and the
+    geometric aimer pot (nearly) every held-out shot, so offline RL cannot beat the best
+    constant; the floor (uniform random) is far below the humans.
+    """
     pytest.importorskip("neurorl.offline.td3_bc")
+    from neurorl.experiments import get_experiment
+    from neurorl.runner.results import ResultsDir
+
     config = dataclasses.replace(PoolOfflineRLConfig(), adaptation_algo="none")
     results = _run(tmp_path, config)
     summary = json.loads((results.path / "summary.json").read_text())
-    human = summary["human_test_success_rate"]
-    rates = {a: v["test_success_rate"] for a, v in summary["algorithms"].items()}
-    sims = {a: v["simulator_success_rate"] for a, v in summary["algorithms"].items()}
-    print(f"human {human:.3f}, metric {rates}, simulator {sims}")
-    assert max(rates.values()) >= human - 0.05
-    assert all(0.0 <= s <= 1.0 for s in sims.values())
-    assert isinstance(results.table("summary"), pd.DataFrame)
+    claims = get_experiment("pool-offline-rl").claims(ResultsDir(results.path))
+    for split in ("shot", "participant"):
+        stats = summary["policies"][split]
+        print(split, {p: round(v["pot_rate"], 3) for p, v in stats.items()})
+        assert stats["constant"]["pot_rate"] >= 0.95
+        assert stats["uniform_random"]["pot_rate"] < stats["human"]["pot_rate"]
+        assert stats["td3bc"]["n_seeds"] == stats["cql"]["n_seeds"] == 5
+        for algo in ("td3bc", "cql"):
+            versus = [
+                c for c in claims if f"({algo})" in c.claim and f"split by {split}" in c.claim
+            ]
+            constant = next(c for c in versus if "best constant" in c.claim)
+            assert constant.holds is False, constant.measured
 
 
 # ---------------------------------------------------------------------- held-out alpha selection
