@@ -186,10 +186,17 @@ def test_mb_backup_and_predecessors_by_hand() -> None:
     st.reward_sas[0, 0, 2] = 1.0
     st.q[:] = [[0.0, 0.0], [0.2, 0.4], [0.0, 0.0]]
     # Eq. 4, per-transition reward: 0.75 * (0 + 0.9 * 0.4) + 0.25 * (1 + 0.9 * 0)
-    assert kernels._mb_backup.py_func(st, params, 0, 0) == pytest.approx(0.52)
+    assert kernels._mb_backup.py_func(
+        st.q, st.model, st.reward_sas, st.reward_sa, True, 0.9, 0, 0
+    ) == pytest.approx(0.52)
     # a wrong power of gamma (gamma ** 2 on the successor value) would give 0.25 + 0.243
-    assert kernels._mb_backup.py_func(st, params, 0, 0) != pytest.approx(0.25 + 0.75 * 0.81 * 0.4)
-    kernels._queue_predecessors.py_func(st, params, 2, 1.0, np.random.default_rng(0))
+    assert kernels._mb_backup.py_func(
+        st.q, st.model, st.reward_sas, st.reward_sa, True, 0.9, 0, 0
+    ) != pytest.approx(0.25 + 0.75 * 0.81 * 0.4)
+    model_state, queue = kernels._model_arrays.py_func(st), kernels._queue_arrays.py_func(st)
+    kernels._queue_predecessors.py_func(
+        model_state, queue, params, 2, 1.0, np.random.default_rng(0)
+    )
     # predecessors of state 2: (0, 0) with error |0.52 - 0| and (1, 1) with |0 - 0.4|
     size = st.sizes[kernels.QUEUE]
     assert size == 2 and st.pq_s.tolist()[:2] == [1, 0]

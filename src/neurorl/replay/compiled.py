@@ -203,6 +203,35 @@ def new_agent_state(n_states: int, n_actions: int, params: KernelParams) -> Agen
     )
 
 
+class ModelArrays(NamedTuple):
+    """The arrays of an :class:`AgentState` that the Eq. 4 backup reads."""
+
+    q: FloatArray
+    model: FloatArray
+    model_counts: FloatArray
+    reward_sas: FloatArray
+    reward_sa: FloatArray
+
+
+class QueueArrays(NamedTuple):
+    """The priority queue of an :class:`AgentState`."""
+
+    pq_s: IntArray
+    pq_a: IntArray
+    pq_p: FloatArray
+    sizes: IntArray
+
+
+@_jit
+def _model_arrays(st: AgentState) -> ModelArrays:
+    return ModelArrays(st.q, st.model, st.model_counts, st.reward_sas, st.reward_sa)
+
+
+@_jit
+def _queue_arrays(st: AgentState) -> QueueArrays:
+    return QueueArrays(st.pq_s, st.pq_a, st.pq_p, st.sizes)
+
+
 # --- rules on the agent's state -----------------------------------------------------------------
 
 
@@ -216,25 +245,40 @@ def _state_value(q: FloatArray, s: int) -> float:
 
 
 @_jit
-def _mb_backup(st: AgentState, params: KernelParams, s: int, a: int) -> float:
-    r"""Eq. 4: :math:`\sum_{s'} \hat T(s,a,s') [\hat R + \gamma \max_k Q(s',k)]`."""
+def _mb_backup(
+    q: FloatArray,
+    model: FloatArray,
+    reward_sas: FloatArray,
+    reward_sa: FloatArray,
+    per_transition: bool,
+    gamma: float,
+    s: int,
+    a: int,
+) -> float:
+    r"""Eq. 4: :math:`\sum_{s'} \hat T(s,a,s') [\hat R + \gamma \max_k Q(s',k)]`.
+
+    It takes the arrays of the :class:`AgentState` it reads and two scalars rather than the
+    structures: a call passes its arguments by value (each array with a reference-count
+    update), and this runs for every candidate predecessor of every backup.
+    """
     value = 0.0
-    for s_next in range(st.model.shape[2]):
-        p = st.model[s, a, s_next]
+    for s_next in range(model.shape[2]):
+        p = model[s, a, s_next]
         if p > 0.0:
-            r = st.reward_sas[s, a, s_next] if params.per_transition else st.reward_sa[s, a]
-            value += backup_term(p, r, params.gamma, _state_value(st.q, s_next))
+            r = reward_sas[s, a, s_next] if per_transition else reward_sa[s, a]
+            value += backup_term(p, r, gamma, _state_value(q, s_next))
     return value
 
 
 @_jit
 def _learn_transition(st: AgentState, s: int, a: int, s_next: int) -> None:
     r"""Eq. 3 in running form: :math:`\hat T(s,a,\cdot) \leftarrow (1 - 1/n)\hat T + 1/n\,[s']`."""
-    st.visits[s, a] += 1.0
+    visits, model = st.visits, st.model
+    visits[s, a] += 1.0
     st.model_counts[s, a, s_next] += 1.0
-    for k in range(st.model.shape[2]):
-        st.model[s, a, k] *= 1.0 - 1.0 / st.visits[s, a]
-    st.model[s, a, s_next] += 1.0 / st.visits[s, a]
+    for k in range(model.shape[2]):
+        model[s, a, k] *= 1.0 - 1.0 / visits[s, a]
+    model[s, a, s_next] += 1.0 / visits[s, a]
 
 
 # --- the priority queue (one entry per pair, ascending, the top last) ---------------------------
@@ -296,46 +340,35 @@ def _pq_insert(
     return size
 
 
-@_jit
-def _enqueue(st: AgentState, params: KernelParams, s: int, a: int, priority: float) -> None:
-    """:func:`_pq_insert` into the agent's queue with its threshold and full-queue policy."""
-    st.sizes[QUEUE] = _pq_insert(
-        st.pq_s, st.pq_a, st.pq_p, st.sizes[QUEUE], s, a, priority, params.epsilon,
-        params.evict_lowest,
-    )  # fmt: skip
-
-
-@_jit
-def _pop(st: AgentState) -> tuple[int, int, float]:
-    """Remove and return the top entry ``(s, a, priority)`` of a non-empty queue."""
-    top = st.sizes[QUEUE] - 1
-    st.sizes[QUEUE] = top
-    return st.pq_s[top], st.pq_a[top], st.pq_p[top]
-
-
 # --- prioritized sweeping -------------------------------------------------------------------------
 
 
 @_jit
 def _queue_predecessors(
-    st: AgentState, params: KernelParams, x: int, popped_priority: float, rng: np.random.Generator
+    model_state: ModelArrays,
+    queue: QueueArrays,
+    params: KernelParams,
+    x: int,
+    popped_priority: float,
+    rng: np.random.Generator,
 ) -> None:
     """Queue every (s'', a'') that leads to x, with the priority of the chosen rule.
 
     Candidates are scanned action-major (``for a: for s:``), as both reference codes do; the
     order decides ties in the queue and, with shuffled predecessors, what the shuffle permutes.
+    It takes the two parts of the :class:`AgentState` it uses (a call passes its arguments by
+    value, and this runs after every backup).
     """
-    n_states, n_actions, _ = st.model.shape
+    q, model, model_counts, reward_sas, reward_sa = model_state
+    n_states, n_actions, _ = model.shape
     threshold = 1.0 / n_states
+    above_uniform = params.rule_above_uniform
     cand_s = np.empty(n_states * n_actions, dtype=np.int64)
     cand_a = np.empty(n_states * n_actions, dtype=np.int64)
     n_cand = 0
     for a in range(n_actions):
         for s in range(n_states):
-            if params.rule_above_uniform:
-                leads = st.model[s, a, x] > threshold
-            else:
-                leads = st.model_counts[s, a, x] >= 1
+            leads = model[s, a, x] > threshold if above_uniform else model_counts[s, a, x] >= 1
             if leads:
                 cand_s[n_cand] = s
                 cand_a[n_cand] = a
@@ -343,12 +376,20 @@ def _queue_predecessors(
     order = np.arange(n_cand)
     if params.shuffle_predecessors:
         shuffle_in_place(order, n_cand, rng)
+    pq_s, pq_a, pq_p, sizes = queue
+    size = sizes[QUEUE]  # a local while the loop runs: stores to an array are not free
     for k in range(n_cand):
         s, a = cand_s[order[k]], cand_a[order[k]]
-        error = abs(_mb_backup(st, params, s, a) - st.q[s, a])
+        error = abs(
+            _mb_backup(q, model, reward_sas, reward_sa, params.per_transition, params.gamma, s, a)
+            - q[s, a]
+        )
         if error > 0.0:
-            priority = popped_priority * st.model[s, a, x] if params.priority_arrival else error
-            _enqueue(st, params, s, a, priority)
+            priority = popped_priority * model[s, a, x] if params.priority_arrival else error
+            size = _pq_insert(
+                pq_s, pq_a, pq_p, size, s, a, priority, params.epsilon, params.evict_lowest
+            )
+    sizes[QUEUE] = size
 
 
 @_jit
@@ -373,28 +414,38 @@ def _ps_replay(
 
     ``cycles`` is -1 when ``max_repetitions`` cycles did not meet the stop rule.
     """
+    model_state, queue = _model_arrays(st), _queue_arrays(st)
+    q, model, reward_sas, reward_sa = st.q, st.model, st.reward_sas, st.reward_sa
+    pq_s, pq_a, pq_p, sizes = queue
     backups = 0
     cycles = 0
     while True:
         if cycles >= params.max_repetitions:
             return backups, -1
-        before = st.q.copy() if params.ps_stop == 0 else st.q[:1]
+        before = q.copy() if params.ps_stop == 0 else q[:1]
         signed_sum = 0.0
         for _ in range(params.buffer_size):
-            if st.sizes[QUEUE] == 0:
+            if sizes[QUEUE] == 0:
                 break
-            s, a, popped = _pop(st)
-            new_value = _mb_backup(st, params, s, a)
-            delta = new_value - st.q[s, a]
-            st.q[s, a] = new_value
+            top = sizes[QUEUE] - 1  # pop the highest priority (the last entry)
+            sizes[QUEUE] = top
+            s, a, popped = pq_s[top], pq_a[top], pq_p[top]
+            new_value = _mb_backup(
+                q, model, reward_sas, reward_sa, params.per_transition, params.gamma, s, a
+            )
+            delta = new_value - q[s, a]
+            q[s, a] = new_value
             backups += 1
             signed_sum += delta
             if record:
                 counts[s, a] += 1
             if params.ps_reinsert:
-                _enqueue(st, params, s, a, abs(delta))
+                sizes[QUEUE] = _pq_insert(
+                    pq_s, pq_a, pq_p, sizes[QUEUE], s, a, abs(delta), params.epsilon,
+                    params.evict_lowest,
+                )  # fmt: skip
             if abs(delta) > params.epsilon or not params.only_if_changed:
-                _queue_predecessors(st, params, s, popped, rng)
+                _queue_predecessors(model_state, queue, params, s, popped, rng)
         cycles += 1
         if _ps_stops(params, st, before, signed_sum):
             return backups, cycles
@@ -427,7 +478,8 @@ def _mf_replay(
     Returns the number of passes, or -1 if ``max_repetitions`` passes did not converge.
     """
     length = st.sizes[BUFFER]
-    q = st.q
+    q, buf_s, buf_a, buf_n, buf_r = st.q, st.buf_s, st.buf_a, st.buf_n, st.buf_r
+    gamma, alpha = params.gamma, params.alpha
     order = np.arange(length)
     if shuffled:
         shuffle_in_place(order, length, rng)
@@ -442,11 +494,9 @@ def _mf_replay(
         signed_sum = 0.0
         for k in range(length):
             i = order[k]
-            s, a = st.buf_s[i], st.buf_a[i]
-            v_next = _state_value(q, st.buf_n[i])
-            delta = q_learning_increment(
-                q[s, a], st.buf_r[i], params.gamma, v_next, False, params.alpha
-            )
+            s, a = buf_s[i], buf_a[i]
+            v_next = _state_value(q, buf_n[i])
+            delta = q_learning_increment(q[s, a], buf_r[i], gamma, v_next, False, alpha)
             q[s, a] += delta
             abs_sum += abs(delta)
             signed_sum += delta
@@ -547,15 +597,21 @@ def _mb_real_step(
     rng: np.random.Generator,
 ) -> None:
     """The MB agent's real step: model (Eq. 3), one online Eq. 4 backup, queue |Delta Q|."""
+    q, model, reward_sas, reward_sa = st.q, st.model, st.reward_sas, st.reward_sa
     _learn_transition(st, s, a, s_next)
-    st.reward_sas[s, a, s_next] = r
-    st.reward_sa[s, a] = r
-    new_value = _mb_backup(st, params, s, a)
-    change = abs(new_value - st.q[s, a])
-    st.q[s, a] = new_value
-    _enqueue(st, params, s, a, change)
+    reward_sas[s, a, s_next] = r
+    reward_sa[s, a] = r
+    new_value = _mb_backup(
+        q, model, reward_sas, reward_sa, params.per_transition, params.gamma, s, a
+    )
+    change = abs(new_value - q[s, a])
+    q[s, a] = new_value
+    st.sizes[QUEUE] = _pq_insert(
+        st.pq_s, st.pq_a, st.pq_p, st.sizes[QUEUE], s, a, change, params.epsilon,
+        params.evict_lowest,
+    )  # fmt: skip
     if params.online_predecessors and change > params.epsilon:
-        _queue_predecessors(st, params, s, change, rng)
+        _queue_predecessors(_model_arrays(st), _queue_arrays(st), params, s, change, rng)
 
 
 @_jit

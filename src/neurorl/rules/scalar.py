@@ -5,7 +5,8 @@ replay layer (:mod:`neurorl.replay`), the generic agents (:mod:`neurorl.agents`)
 experiment 3 (:mod:`neurorl.agents.experts`) and the compiled trial loop of experiments 1 and 2
 (:mod:`neurorl.replay.compiled`). Each is registered with ``numba.extending.register_jitable``:
 called from Python it is the plain function below, called from a ``numba.njit`` function it is
-compiled into it (and inlined by LLVM, so the compiled kernels pay nothing for the indirection).
+compiled into it (inlined at numba's IR level, so the compiled kernels pay nothing for the
+indirection).
 Without numba they are plain Python everywhere.
 
 The batch forms in :mod:`neurorl.rules.td`, :mod:`neurorl.rules.selection` and
@@ -38,7 +39,9 @@ except ImportError:  # pragma: no cover - exercised only where numba is absent
 def jitable(function: F) -> F:
     """Make ``function`` callable from interpreted and from numba-compiled code alike."""
     if HAVE_NUMBA:
-        registered: F = _register_jitable(function)
+        # Inlined at numba's IR level: a call between two compiled functions is not inlined by
+        # LLVM (each is its own library), and these run in the innermost loops of the kernels.
+        registered: F = _register_jitable(inline="always")(function)
         return registered
     return function
 
