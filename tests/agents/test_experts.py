@@ -291,3 +291,39 @@ def test_experts_act_alone_behind_the_agent_protocol() -> None:
     # optimum of 5 steps (the softmax with beta = 50 still explores a little).
     assert np.mean(lengths["mb"][-5:]) <= 7
     assert np.mean(lengths["mf"][-5:]) < np.mean(lengths["mf"][:3])
+
+
+def _toy_expert(**options: object) -> MBExpert:
+    """Three states; (1, 0) once wandered into 2 without reward, then (0, 0) is rewarded there."""
+    config = MBExpertConfig(q_init=0.0, **options)  # type: ignore[arg-type]
+    mb = MBExpert(3, 2, config, np.random.default_rng(0), fast=False)
+    mb.learn(1, 0, 0.0, 2)  # 2 is not a goal yet
+    mb.learn(0, 0, 1.0, 2)  # the reward: 2 becomes the goal, delivered by (0, 0)
+    return mb
+
+
+def test_only_the_pair_that_delivered_the_reward_is_credited() -> None:
+    # spec §4.2: R^(s, a) = T^(s, a, g) r_g for the recorded links only
+    mb = _toy_expert()
+    assert mb.expected_reward().tolist() == [[1.0, 0.0], [0.0, 0.0], [0.0, 0.0]]
+    # the earlier rule credits every known pair with T^(s, a, 2) > 0, (1, 0) included
+    every = _toy_expert(reward_credit="every_pair")
+    assert every.expected_reward().tolist() == [[1.0, 0.0], [1.0, 0.0], [0.0, 0.0]]
+    # a second pair that delivers the reward is credited from then on
+    mb.learn(1, 1, 1.0, 2)
+    assert mb.expected_reward()[1].tolist() == [0.0, 1.0]
+
+
+def test_after_the_goal_moves_the_old_goal_is_learned_again() -> None:
+    mb = _toy_expert()
+    mb.learn(2, 0, 0.0, 0)  # absorbing while it is the goal: not learned
+    assert not mb.known_pair[2].any()
+    mb.learn(0, 0, 0.0, 2)  # entered without reward: the goal has moved
+    assert not mb.known_goal[2] and mb.expected_reward().sum() == 0.0
+    mb.learn(2, 0, 0.0, 0)  # now an ordinary state: its transition enters the model
+    assert mb.known_pair[2, 0] and mb.transition[2, 0, 0] == 1.0
+    # the earlier rule keeps the old goal absorbing with value 0
+    kept = _toy_expert(old_goal="absorbing")
+    kept.learn(0, 0, 0.0, 2)
+    kept.learn(2, 0, 0.0, 0)
+    assert kept.known_goal[2] and kept.goal_value[2] == 0.0 and not kept.known_pair[2].any()

@@ -175,6 +175,7 @@ def mb_value_iteration(
     known_pair: NDArray[np.bool_],
     goal_value: FloatArray,
     known_goal: NDArray[np.bool_],
+    credited: NDArray[np.bool_],
     gamma: float,
     epsilon: float,
     budget: int,
@@ -184,7 +185,7 @@ def mb_value_iteration(
 
     .. math::
         \delta_{s,a} = \sum_{s'} \hat T(s,a,s')\,[\hat R(s,a) + \gamma V(s')] - Q(s,a),
-        \qquad \hat R(s,a) = \sum_{g} \hat T(s,a,g)\, r_g
+        \qquad \hat R(s,a) = \sum_{g:\,(s,a) \to g \text{ credited}} \hat T(s,a,g)\, r_g
 
     over the known pairs, with :math:`V(s') = \max_k Q(s',k)` and :math:`V(g) = 0` for a known
     goal (absorbing). The pairs are swept in an order reshuffled at each full pass; each backup
@@ -198,6 +199,9 @@ def mb_value_iteration(
         known_pair: ``(S, A)``, the pairs in the model.
         goal_value: :math:`r_g` per state ``(S,)`` (0 where not a goal).
         known_goal: ``(S,)``.
+        credited: ``(S, A, S)``, ``credited[s, a, g]``: the link ``(s, a) -> g`` earns
+            :math:`r_g` in :math:`\hat R(s, a)` (spec §4.2: the pairs that delivered a reward on
+            entering ``g``; all ``True`` for the credit-every-pair rule).
         gamma: discount.
         epsilon: :math:`\epsilon_{MB}`.
         budget: the most backups.
@@ -232,7 +236,7 @@ def mb_value_iteration(
                 n += 1
                 pred_count[s_next] += 1
                 expected_value += p * value[s_next]
-                if known_goal[s_next]:
+                if known_goal[s_next] and credited[s, a, s_next]:
                     reward[k] += p * goal_value[s_next]
         succ_start[k + 1] = n
         delta[k] = reward[k] + gamma * expected_value - q[s, a]
@@ -292,7 +296,10 @@ def warm_up() -> None:
     transition[0, 0, 1] = 1.0
     known_pair = np.array([[True], [False]])
     known_goal = np.array([False, True])
-    _mb_value_iteration_fast(q, transition, known_pair, np.zeros(2), known_goal, 0.9, 0.1, 2, rng)
+    credited = np.ones((2, 1, 2), dtype=bool)
+    _mb_value_iteration_fast(
+        q, transition, known_pair, np.zeros(2), known_goal, credited, 0.9, 0.1, 2, rng
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -358,10 +365,22 @@ class MBExpertConfig:
     """Initial Q-values (reference code: 1, optimistic)."""
     budget: int | None = None
     """The most backups per inference phase (None: until the criterion of Eq. 7)."""
+    reward_credit: Literal["delivering_pairs", "every_pair"] = "delivering_pairs"
+    """Which pairs earn a goal's reward in R^(s, a): ``delivering_pairs``, the pairs from which a
+    reward was received on entering the goal (spec §4.2 and the reference code); ``every_pair``,
+    every known pair with T^(s, a, g) > 0 (this library before issue 17)."""
+    old_goal: Literal["relearn", "absorbing"] = "relearn"
+    """A known goal entered without reward (the goal has moved): ``relearn`` forgets it as a goal,
+    so its outgoing transitions are learned again (the reference code); ``absorbing`` keeps it
+    absorbing with value 0 for ever (this library before issue 17)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma < 1:
             raise ValueError(f"MBExpertConfig.gamma must lie in [0, 1), got {self.gamma}")
+        if self.reward_credit not in ("delivering_pairs", "every_pair"):
+            raise ValueError(f"MBExpertConfig.reward_credit: unknown {self.reward_credit!r}")
+        if self.old_goal not in ("relearn", "absorbing"):
+            raise ValueError(f"MBExpertConfig.old_goal: unknown {self.old_goal!r}")
         if self.beta < 0 or self.epsilon <= 0 or self.window < 1:
             raise ValueError("MBExpertConfig: beta >= 0, epsilon > 0 and window >= 1 required")
         if self.budget is not None and self.budget < 0:
@@ -562,16 +581,24 @@ class MBExpert(_StandaloneAgent):
         self.known_pair = np.zeros((n_states, n_actions), dtype=bool)
         self.known_goal = np.zeros(n_states, dtype=bool)
         self.goal_value = np.zeros(n_states, dtype=np.float64)
+        # credited[s, a, g]: (s, a) earns r_g in R^(s, a) (every pair under "every_pair")
+        self.credited = np.full(
+            (n_states, n_actions, n_states), config.reward_credit == "every_pair", dtype=bool
+        )
         self._outcomes: dict[tuple[int, int], deque[int]] = {}
         self._windows: dict[tuple[int, int], dict[int, int]] = {}
         self._iterate = _mb_value_iteration_fast if fast else mb_value_iteration
 
     def learn(self, state: int, action: int, reward: float, next_state: int) -> None:
-        """Update the transition model of ``(s, a)`` and the reward model of ``s'``.
+        r"""Update the transition model of ``(s, a)`` and the reward model of ``s'`` (spec §4.2).
 
         A first reward on entering ``s'`` makes it a known goal: its outgoing pairs leave the
-        model and it becomes absorbing. ``r_g`` is overwritten at every entry into ``g``, so
-        an old goal's value drops to 0 when it is revisited after the goal moves.
+        model and it becomes absorbing. The pair ``(s, a)`` that delivered a reward is credited
+        with it: :math:`\hat R(s,a) = \sum_g \hat T(s,a,g) r_g` over the goals it is credited for
+        (``reward_credit="every_pair"``: every pair with :math:`\hat T(s,a,g) > 0`). ``r_g`` is
+        overwritten at every entry into ``g``; entering a known goal without reward (it has
+        moved) makes it an ordinary state again, whose transitions are learned
+        (``old_goal="absorbing"``: it stays absorbing with value 0).
         """
         self._check_transition(state, action, next_state)
         if self.known_goal[state]:
@@ -582,12 +609,23 @@ class MBExpert(_StandaloneAgent):
             row = self._reference_window_row(state, action, next_state)
         self.transition[state, action] = row
         self.known_pair[state, action] = True
-        if reward > 0 and not self.known_goal[next_state]:
-            self.known_goal[next_state] = True
-            self.known_pair[next_state] = False
-            self.transition[next_state] = 0.0
+        if reward > 0:
+            if not self.known_goal[next_state]:
+                self.known_goal[next_state] = True
+                self.known_pair[next_state] = False
+                self.transition[next_state] = 0.0
+            self.credited[state, action, next_state] = True
         if self.known_goal[next_state]:
             self.goal_value[next_state] = reward
+            if reward == 0.0 and self.config.old_goal == "relearn":
+                self._forget_goal(next_state)
+
+    def _forget_goal(self, goal: int) -> None:
+        """The goal has moved: ``goal`` is an ordinary, unvisited state again."""
+        self.known_goal[goal] = False
+        self.goal_value[goal] = 0.0
+        if self.config.reward_credit == "delivering_pairs":
+            self.credited[:, :, goal] = False
 
     def _exact_window_row(self, state: int, action: int, next_state: int) -> FloatArray:
         window = self._outcomes.setdefault((state, action), deque(maxlen=self.config.window))
@@ -624,6 +662,7 @@ class MBExpert(_StandaloneAgent):
                 self.known_pair,
                 self.goal_value,
                 self.known_goal,
+                self.credited,
                 cfg.gamma,
                 cfg.epsilon,
                 budget,
@@ -632,10 +671,20 @@ class MBExpert(_StandaloneAgent):
         )
         return backups, int(self.known_pair.sum())
 
+    def expected_reward(self) -> FloatArray:
+        r""":math:`\hat R(s,a) = \sum_g \hat T(s,a,g)\, r_g` over the goals ``(s, a)`` is credited for."""
+        credited_transition = np.where(self.credited, self.transition, 0.0)
+        goals = self.known_goal
+        reward: FloatArray = credited_transition[:, :, goals] @ self.goal_value[goals]
+        return reward
+
     def residual(self) -> float:
         r""":math:`\sum_{known} |\delta_{s,a}|` of Eq. 7 for the current Q and model."""
-        reward = self.transition[:, :, self.known_goal] @ self.goal_value[self.known_goal]
         delta = bellman_residual(
-            self.q_values, self.transition, reward, self.config.gamma, terminal=self.known_goal
+            self.q_values,
+            self.transition,
+            self.expected_reward(),
+            self.config.gamma,
+            terminal=self.known_goal,
         )
         return float(np.abs(delta)[self.known_pair].sum())

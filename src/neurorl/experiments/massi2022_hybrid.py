@@ -108,6 +108,12 @@ class HybridConfig:
     """T_tw, outcomes per pair in the MB transition model (Table 3: 30)."""
     window_rule: Literal["exact", "reference"] = "exact"
     """Exact last-T_tw window (paper) or the reference code's per-successor windows (X30)."""
+    reward_credit: Literal["delivering_pairs", "every_pair"] = "delivering_pairs"
+    """MB reward model: credit a goal's reward to the pairs that delivered it (spec §4.2, the
+    reference code) or to every pair with T^(s, a, goal) > 0 (this library before issue 17)."""
+    old_goal: Literal["relearn", "absorbing"] = "relearn"
+    """After the goal moves, the old goal's outgoing transitions are learned again (reference
+    code) or it stays absorbing with value 0 (this library before issue 17)."""
     q_init: float = 1.0
     """Initial Q-values of both experts (reference code: 1)."""
     mc_beta: float = 50.0
@@ -169,6 +175,8 @@ def mb_config(cfg: HybridConfig, spec: AgentSpec) -> MBExpertConfig:
         window_rule=cfg.window_rule,
         q_init=cfg.q_init,
         budget=spec.mb_budget,
+        reward_credit=cfg.reward_credit,
+        old_goal=cfg.old_goal,
     )
 
 
