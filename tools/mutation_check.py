@@ -66,8 +66,8 @@ MUTATIONS = (
              "if shuffled and params.reshuffle_each_pass and passes > 0:", "if False:",
              ("tests/experiments/test_massi2022_kernel_equivalence.py",)),
     Mutation("kernel-priority-rule-swapped", "src/neurorl/replay/compiled.py",
-             "priority = popped_priority * st.model[s, a, x] if params.priority_arrival else error",
-             "priority = error if params.priority_arrival else popped_priority * st.model[s, a, x]",
+             "priority = popped_priority * model[s, a, x] if params.priority_arrival else error",
+             "priority = error if params.priority_arrival else popped_priority * model[s, a, x]",
              ("tests/experiments/test_massi2022_kernel_equivalence.py",)),
 )  # fmt: skip
 
