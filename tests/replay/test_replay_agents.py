@@ -5,12 +5,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from neurorl.agents import Agent, Planner
 from neurorl.agents import (
+    Agent,
     DynaQAgent,
     DynaQConfig,
     ModelBasedAgent,
     ModelBasedConfig,
+    Planner,
     QReplayAgent,
     QReplayConfig,
 )
