@@ -40,6 +40,7 @@ from neurorl.core.protocols import ReplayStrategy, StopCriterion
 from neurorl.core.types import NO_REPLAY, ReplayCost, Transition, ValueTable, check_state
 from neurorl.models import WorldModel
 from neurorl.replay import EpisodicMemory, Trigger
+from neurorl.replay.base import check_budget
 from neurorl.rules.scalar import q_learning_increment
 
 FloatArray = NDArray[np.float64]
@@ -116,12 +117,6 @@ def check_unit_interval(name: str, value: float, low_open: bool = False) -> None
     ok = (0.0 < value <= 1.0) if low_open else (0.0 <= value <= 1.0)
     if not ok:
         raise ValueError(f"{name} must lie in {'(0, 1]' if low_open else '[0, 1]'}, got {value}")
-
-
-def check_budget(budget: int | None, where: str) -> None:
-    """Raise ``ValueError`` unless ``budget`` is ``None`` or ``>= 0`` backups."""
-    if budget is not None and budget < 0:
-        raise ValueError(f"{where}: budget must be >= 0 backups or None, got {budget}")
 
 
 class ReplayAgent:

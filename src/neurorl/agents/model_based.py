@@ -21,7 +21,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from neurorl.agents.composed import ModelLearning, ReplayAgent, check_budget, check_unit_interval
+from neurorl.agents.composed import ModelLearning, ReplayAgent, check_unit_interval
 from neurorl.agents.policies import SoftmaxPolicy
 from neurorl.core.protocols import ReplayStrategy
 from neurorl.core.types import ValueTable
@@ -33,6 +33,7 @@ from neurorl.replay import (
     ValueIterationSweep,
     build_stop,
 )
+from neurorl.replay.base import check_budget
 from neurorl.replay.model_based import PriorityRule
 from neurorl.replay.priority import FullPolicy, TieOrder
 

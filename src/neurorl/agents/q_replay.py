@@ -28,7 +28,6 @@ from numpy.typing import NDArray
 from neurorl.agents.composed import (
     QLearningUpdate,
     ReplayAgent,
-    check_budget,
     check_unit_interval,
 )
 from neurorl.agents.policies import SoftmaxPolicy
@@ -46,6 +45,7 @@ from neurorl.replay import (
     UniformReplay,
     build_stop,
 )
+from neurorl.replay.base import check_budget
 
 MFReplay = Literal["none", "backward", "shuffled", "uniform", "prioritized", "dyna"]
 

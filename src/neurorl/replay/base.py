@@ -25,12 +25,12 @@ PhaseResult = tuple[int, int, str]
 """``(backups, passes, stopped_by)`` of one replay phase's loop."""
 
 
-def check_budget(budget: int | None) -> int:
-    """Return the budget as an int (``None`` -> no limit); raise for a negative budget."""
+def check_budget(budget: int | None, where: str = "replay") -> int:
+    """Return the budget as an int (``None`` -> no limit); raise, naming ``where``, if negative."""
     if budget is None:
         return 1 << 62
     if budget < 0:
-        raise ValueError(f"replay budget must be >= 0 backups (or None), got {budget}")
+        raise ValueError(f"{where}: budget must be >= 0 backups or None, got {budget}")
     return int(budget)
 
 
